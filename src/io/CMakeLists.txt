@@ -20,6 +20,8 @@ add_library(gearshift_io STATIC
   device_preset.cpp
   gearbox_loader.cpp
   csv_logger.cpp
+  csv_table.cpp
+  recording.cpp
   ${GEARSHIFT_EMBEDDED_PRESETS_CPP})
 target_link_libraries(gearshift_io PUBLIC
   gearshift_sim gearshift_control gearshift_gearbox tomlplusplus::tomlplusplus fmt::fmt Threads::Threads)

@@ -4,4 +4,5 @@ gearshift_test(gearshift_io_tests
     csv_logger_test.cpp
     preset_plant_test.cpp
     gearbox_loader_test.cpp
+    recording_test.cpp
   LIBS gearshift_io)
