@@ -39,6 +39,24 @@ const char* to_string(EngagementState state) noexcept {
   return "unknown";
 }
 
+GateFreePlay gate_free_play(const VirtualGrid& grid, const GearProfile& gear, double s_m) noexcept {
+  const double mouth_s_m = grid.neutral_lane_half_width_m;
+  const double end_s_m = gear.disengage_threshold_m;
+  if (!(end_s_m > mouth_s_m)) {
+    // Defensive (the loader requires disengage_threshold_m > the lane half
+    // width): no funnel, the gate's width up to the threshold.
+    return {s_m >= end_s_m ? gear.backlash_m : grid.gate_half_width_m, 0.0};
+  }
+  if (s_m <= mouth_s_m) {
+    return {grid.gate_half_width_m, 0.0};
+  }
+  if (s_m >= end_s_m) {
+    return {gear.backlash_m, 0.0};
+  }
+  const double slope = (gear.backlash_m - grid.gate_half_width_m) / (end_s_m - mouth_s_m);
+  return {grid.gate_half_width_m + slope * (s_m - mouth_s_m), slope};
+}
+
 namespace {
 
 // Own lookup (rather than GearboxProfile::gear_in) so the machine depends on
@@ -254,10 +272,14 @@ void GearboxStateMachine::update_selection(double selection_m) noexcept {
     }
     case EngagementState::Engaging:
     case EngagementState::Synchronizing:
-    case EngagementState::Disengaging:
+    case EngagementState::Disengaging: {
+      // The gate funnels toward the gear's backlash as the knob moves in.
+      const GearProfile& gear = profile_.gears[static_cast<std::size_t>(state_.gear)];
       state_.selection = SelectionState::InGate;
-      state_.gate_wall_contact = offset_m > grid.gate_half_width_m;
+      state_.gate_wall_contact =
+          offset_m > gate_free_play(grid, gear, state_.gear_position_m).half_width_m;
       break;
+    }
     case EngagementState::Neutral:
       state_.selection = offset_m <= grid.gate_half_width_m ? SelectionState::FreeInLane
                                                             : SelectionState::Crossgate;

@@ -38,6 +38,23 @@ const char* to_string(EngagementState state) noexcept;
 
 inline constexpr int kNoGear = -1;
 
+// The selection free play around the plane while `gear` is being moved, at
+// s = gear_position_m along it: the gate funnels from the lane's window
+// (grid.gate_half_width_m at s = neutral_lane_half_width_m) linearly down to
+// the gear's backlash_m at s = disengage_threshold_m and keeps the backlash
+// beyond. A real selector narrows the same way: the shift finger's rail
+// slides out of line with its neighbours' notches as it travels, so the
+// interlock closes in progressively instead of snapping shut when the gear
+// engages. Since Engaged holds only at s >= disengage_threshold_m, an engaged
+// gear always has exactly its backlash, and the walls never step when the
+// state machine engages or disengages. docs/gearbox-rendering.md, "Gate
+// funnel".
+struct GateFreePlay {
+  double half_width_m{0.0};  // free play each side of the plane
+  double slope{0.0};         // d(half_width_m)/ds (<= 0 while the gate narrows)
+};
+GateFreePlay gate_free_play(const VirtualGrid& grid, const GearProfile& gear, double s_m) noexcept;
+
 struct GearboxState {
   std::size_t selected_plane{0};
   SelectionState selection{SelectionState::FreeInLane};

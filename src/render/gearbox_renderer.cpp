@@ -46,6 +46,28 @@ double two_sided_walls_n(double x_m, double v_m_s, double center_m, double half_
   return 0.0;
 }
 
+// Device force of the funnelling gate walls at half width W(s) around the
+// plane (gearbox::gate_free_play). The wall is the surface |x - x_k| = W(s):
+// its penetration depth = |x - x_k| - W(s) grows when the knob moves in along
+// a narrowing gate as well as sideways, and the push acts along the surface's
+// normal, -grad(depth) = (-sign, +W'(s) d): across the gate and, where the
+// gate narrows, back along it toward neutral (the slanted wall's reaction;
+// with it the spring part is the gradient of 0.5 K depth^2, a conservative
+// field). `d` is the gear's direction (s = d y).
+Vec2 funnel_walls_n(const KnobState& knob, double plane_m, double direction,
+                    const gearbox::GateFreePlay& free_play, double stiffness_n_per_m,
+                    double damping_n_s_per_m, double& deepest_m) noexcept {
+  const double offset_m = knob.position_m.x - plane_m;
+  const double side = offset_m > 0.0 ? 1.0 : -1.0;
+  const double depth_m = std::abs(offset_m) - free_play.half_width_m;
+  // d(depth)/dt = side * vx - W'(s) * ds/dt, with ds/dt = d * vy.
+  const double velocity_into_m_s =
+      side * knob.velocity_m_s.x - free_play.slope * direction * knob.velocity_m_s.y;
+  const double push_n =
+      wall_push_n(depth_m, velocity_into_m_s, stiffness_n_per_m, damping_n_s_per_m, deepest_m);
+  return {-side * push_n, push_n * free_play.slope * direction};
+}
+
 }  // namespace
 
 GearboxRenderer::GearboxRenderer(const gearbox::GearboxProfile& profile) noexcept
@@ -215,6 +237,7 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
   const double plane_m = profile_.planes[state.selected_plane].selection_m;
   double profile_n = 0.0;
   double wall_n = 0.0;
+  double funnel_y_n = 0.0;  // the funnel wall's component along the gate
 
   switch (state.selection) {
     case SelectionState::FreeInLane:
@@ -227,12 +250,19 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
       profile_n = -(toward_reverse ? selection.reverse(x_m) : selection.crossgate(x_m));
       break;
     }
-    case SelectionState::InGate:
+    case SelectionState::InGate: {
       // In a gate the gate walls guide; the lane's crossgate bias is not felt.
-      wall_n =
-          two_sided_walls_n(x_m, vx_m_s, plane_m, grid.gate_half_width_m,
-                            grid.wall_stiffness_n_per_m, grid.wall_damping_n_s_per_m, deepest_m);
+      // The gate funnels from the lane's window to the gear's backlash (no
+      // step in the walls when the gear engages, docs "Gate funnel").
+      const GearProfile& gear = profile_.gears[static_cast<std::size_t>(state.gear)];
+      const Vec2 funnel_n =
+          funnel_walls_n(knob, plane_m, static_cast<double>(gear.direction),
+                         gearbox::gate_free_play(grid, gear, state.gear_position_m),
+                         grid.wall_stiffness_n_per_m, grid.wall_damping_n_s_per_m, deepest_m);
+      wall_n = funnel_n.x;
+      funnel_y_n = funnel_n.y;
       break;
+    }
     case SelectionState::Locked: {
       // Engaged: only the gear's backlash is free (defensive fallback to the
       // gate width if the machine ever reports Locked without a gear).
@@ -257,6 +287,7 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
 
   last_.profile_force_n.x = profile_n;
   last_.wall_force_n.x = wall_n;
+  last_.wall_force_n.y += funnel_y_n;
   last_.damping_force_n.x = damping_n;
 }
 

@@ -71,7 +71,8 @@ class GearboxRenderer final : public Renderer {
   };
 
   // Each writes its axis of last_ (profile, wall, damping) and records wall
-  // penetrations in deepest_m.
+  // penetrations in deepest_m; selection_force runs second and adds the
+  // funnelling gate wall's component along the gate to last_.wall_force_n.y.
   void engagement_force(const gearbox::GearboxState& state, const KnobState& knob,
                         double& deepest_m) noexcept;
   void selection_force(const gearbox::GearboxState& state, const KnobState& knob,

@@ -162,12 +162,31 @@ class SessionHook final : public control::CycleHook {
 // entered a gate but the knob still lags in the neutral lane (on a detent
 // crest, say), the operator keeps countering the crossgate spring it feels,
 // instead of letting the knob slide sideways into the lane wall.
+//
+// An operator that paces itself to the knob (sim::Pacing, --wait-for-knob)
+// goes by the lever instead: its internal model is indexed by where the knob
+// is (a state-dependent internal model: force-field adaptation studies, e.g.
+// Conditt, Gandolfo & Mussa-Ivaldi 1997, find the learned model a function of
+// the arm's state, not a replay of one planned path), at the planned
+// velocity (the viscous resistance of moving as planned), with the walls and
+// end stops left out (limits to steer along, not forces to push against:
+// countering them would push through them). Indexed by the plan, the
+// expectation is wrong whenever the knob lags, and a light grip cannot
+// correct it through its impedance (a fingertip's 100 N/m gives 1 N per 10 mm
+// of lag): a knob still engaged while the plan is back in the lane gets the
+// lane's crossgate bias pushed sideways into its backlash wall and too little
+// pull through the in-gear detent; a knob stalled before the second bump
+// while the plan is already in the pull-in region gets pulled back from it.
 class GearboxExpectation final : public sim::ForceExpectation {
  public:
-  explicit GearboxExpectation(const gearbox::GearboxProfile& profile) noexcept
-      : profile_(profile), renderer_(profile) {}
+  GearboxExpectation(const gearbox::GearboxProfile& profile, bool follows_the_knob) noexcept
+      : profile_(profile), renderer_(profile), follows_the_knob_(follows_the_knob) {}
   Vec2 expected_device_force_n(const sim::HandTarget& planned, double time_s,
                                const sim::KnobKinematics& measured) noexcept override {
+    if (follows_the_knob_) {
+      const Vec2 force_n = renderer_.render({time_s, measured.position_m, planned.velocity_m_s});
+      return force_n - renderer_.last().wall_force_n;
+    }
     Vec2 force_n = renderer_.render({time_s, planned.position_m, planned.velocity_m_s});
     const double lane_m = profile_.grid.neutral_lane_half_width_m;
     if (std::abs(planned.position_m.y) >= lane_m && std::abs(measured.position_m.y) < lane_m) {
@@ -188,6 +207,7 @@ class GearboxExpectation final : public sim::ForceExpectation {
 
   const gearbox::GearboxProfile& profile_;
   render::GearboxRenderer renderer_;
+  bool follows_the_knob_;
 };
 
 }  // namespace
@@ -303,7 +323,7 @@ SimulationRig::SimulationRig(const sim::LeverModel& model, const SimulationOptio
       gearbox != nullptr ? shift_pattern_from(*gearbox) : sim::default_shift_pattern();
   sim::ManeuverPlan plan = sim::ManeuverPlan::compile(specs, pattern, Vec2{}, planner);
   if (gearbox != nullptr) {
-    expectation_ = std::make_unique<GearboxExpectation>(*gearbox);
+    expectation_ = std::make_unique<GearboxExpectation>(*gearbox, options.wait_for_knob);
   }
   sim::Pacing pacing{};
   pacing.wait_for_knob = options.wait_for_knob;

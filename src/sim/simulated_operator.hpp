@@ -31,7 +31,10 @@ class ForceExpectation {
 // lever that lags (held by a synchronizer or a wall) instead of running its
 // set-point away and pushing the error's whole spring force through
 // whatever holds the knob. Assumption: a few millimetres of lag is what a
-// driver tolerates before pausing.
+// driver tolerates before pausing. (The gearbox session's expectation of a
+// pacing operator is indexed by where the knob is rather than by the plan:
+// an operator that waits for the lever goes by its feel,
+// session/simulation_session.cpp.)
 struct Pacing {
   bool wait_for_knob{false};
   double wait_start_m{0.003};

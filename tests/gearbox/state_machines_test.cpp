@@ -189,10 +189,12 @@ const std::vector<Row>& engagement_rows() {
        {{kPlane12_m, -0.003}, {kPlane12_m, -0.007}},
        lane(Sel::FreeInLane, "1-2"),
        gate(Eng::Engaging, "1-2", "2")},
+      // At the lane's edge the gate's mouth is as wide as the window (the
+      // funnel narrows it further in, see the GateFunnel rows).
       {"NeutralToEngagingAtTheWindowEdge",
        Layout::SixR,
        {0, 0},
-       {{0.004, 0}, {0.004, 0.007}},
+       {{0.004, 0}, {0.004, 0.006}},
        lane(Sel::FreeInLane, "3-4"),
        gate(Eng::Engaging, "3-4", "3")},
       {"EngagingToSynchronizing",
@@ -430,6 +432,27 @@ const std::vector<Row>& illegal_rows() {
        {{0, 0.010}, {0.003, 0.010}, {0.0045, 0.010}},
        gate(Eng::Engaging, "3-4", "3"),
        gate(Eng::Engaging, "3-4", "3", true)},
+      // The gate funnels from the 4 mm window at s = 6 mm to the 1.5 mm
+      // backlash at the disengage threshold (30 mm): at s = 25 mm the free
+      // play is 4 - 2.5 * 19 / 24 = 2.02 mm each side.
+      {"GateFunnelHitsTheGateWallInsideTheWindowWidthFurtherIn",
+       Layout::SixR,
+       {0, 0},
+       {{0, 0.010}, {0, 0.025}, {0.003, 0.025}},
+       gate(Eng::Engaging, "3-4", "3"),
+       gate(Eng::Engaging, "3-4", "3", true)},
+      {"GateFunnelHoldsTheSameOffsetFreeNearTheMouth",
+       Layout::SixR,
+       {0, 0},
+       {{0, 0.010}, {0.003, 0.010}},
+       gate(Eng::Engaging, "3-4", "3"),
+       gate(Eng::Engaging, "3-4", "3")},
+      {"GateFunnelMovingInAtAFixedOffsetReachesTheWall",
+       Layout::SixR,
+       {0, 0},
+       {{0, 0.010}, {0.003, 0.010}, {0.003, 0.025}},
+       gate(Eng::Engaging, "3-4", "3"),
+       gate(Eng::Engaging, "3-4", "3", true)},
       {"ReverseCannotBeEngagedFromThePlaneNextToIt",
        Layout::SixR,
        {0, 0},
@@ -581,6 +604,61 @@ TEST(GearboxStateMachine, RandomWalkNeverEngagesTwoGearsOrAGearOutsideItsPlane) 
   RecordProperty("lane_wall_ticks", lane_wall_ticks);
   RecordProperty("gate_wall_ticks", gate_wall_ticks);
   RecordProperty("transitions", static_cast<int>(machine.state().transitions));
+}
+
+TEST(GateFreePlay, FunnelsLinearlyFromTheWindowAtTheLaneEdgeToTheBacklash) {
+  const GearboxProfile& profile = six_r();
+  const VirtualGrid& grid = profile.grid;
+  const GearProfile& gear = profile.gears[0];
+  const double mouth_m = grid.neutral_lane_half_width_m;
+  const double end_m = gear.disengage_threshold_m;
+  ASSERT_LT(gear.backlash_m, grid.gate_half_width_m);
+  // The window's width at the mouth (and in the lane), the backlash from the
+  // disengage threshold on: an engaged gear always has exactly its backlash.
+  EXPECT_DOUBLE_EQ(gate_free_play(grid, gear, 0.0).half_width_m, grid.gate_half_width_m);
+  EXPECT_DOUBLE_EQ(gate_free_play(grid, gear, mouth_m).half_width_m, grid.gate_half_width_m);
+  EXPECT_DOUBLE_EQ(gate_free_play(grid, gear, end_m).half_width_m, gear.backlash_m);
+  EXPECT_DOUBLE_EQ(gate_free_play(grid, gear, gear.engage_threshold_m).half_width_m,
+                   gear.backlash_m);
+  EXPECT_DOUBLE_EQ(gate_free_play(grid, gear, gear.engaged_m).half_width_m, gear.backlash_m);
+  EXPECT_EQ(gate_free_play(grid, gear, gear.engaged_m).slope, 0.0);
+  EXPECT_EQ(gate_free_play(grid, gear, 0.5 * mouth_m).slope, 0.0);
+  // Linear in between, narrowing, with the slope it reports.
+  const double expected_slope = (gear.backlash_m - grid.gate_half_width_m) / (end_m - mouth_m);
+  const double mid_m = 0.5 * (mouth_m + end_m);
+  const GateFreePlay mid = gate_free_play(grid, gear, mid_m);
+  EXPECT_NEAR(mid.half_width_m, 0.5 * (grid.gate_half_width_m + gear.backlash_m), 1e-15);
+  EXPECT_NEAR(mid.slope, expected_slope, 1e-12);
+  EXPECT_LT(mid.slope, 0.0);
+  // Continuous and monotone along the whole travel.
+  double previous_m = gate_free_play(grid, gear, 0.0).half_width_m;
+  for (double s_m = 0.0; s_m <= gear.engaged_m; s_m += 1e-5) {
+    const double width_m = gate_free_play(grid, gear, s_m).half_width_m;
+    EXPECT_LE(width_m, previous_m + 1e-15) << "s " << s_m;
+    EXPECT_LE(previous_m - width_m, std::abs(expected_slope) * 1e-5 + 1e-15) << "s " << s_m;
+    previous_m = width_m;
+  }
+}
+
+TEST(GearboxStateMachine, GateWallContactFollowsTheFunnelAndLockedTheBacklash) {
+  const GearboxProfile& profile = six_r();
+  const GearProfile& gear3 = profile.gears[static_cast<std::size_t>(gear_index(profile, "3"))];
+  GearboxStateMachine machine(profile);
+  machine.reset({0, 0});
+  // Walk gear 3 in at the plane, then probe the contact flag just inside and
+  // just outside the funnel's free play at every millimetre of travel.
+  for (double s_m = 0.007; s_m < gear3.engaged_m; s_m += 0.001) {
+    const double width_m = gate_free_play(profile.grid, gear3, s_m).half_width_m;
+    machine.update({0.0, s_m});
+    machine.update({width_m - 1e-5, s_m});
+    EXPECT_FALSE(machine.state().gate_wall_contact) << "s " << s_m;
+    machine.update({width_m + 1e-5, s_m});
+    EXPECT_TRUE(machine.state().gate_wall_contact) << "s " << s_m;
+    if (machine.state().selection == Sel::Locked) {
+      EXPECT_NEAR(width_m, gear3.backlash_m, 1e-15) << "s " << s_m;
+    }
+  }
+  EXPECT_EQ(machine.state().selection, Sel::Locked);
 }
 
 TEST(GearboxStateMachine, TravelReversesOnlyAfterTheFullBranchHysteresis) {

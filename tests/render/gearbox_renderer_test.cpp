@@ -193,9 +193,11 @@ TEST(GearboxRenderer, LaneWallInACrossgatePositionRestoresWithGrowingDepth) {
 
 TEST(GearboxRenderer, GateWallsHoldSelectionInsideAGateWithoutCrossgateForce) {
   const gearbox::GearboxProfile profile = test::six_plus_reverse();
-  const double w_m = profile.grid.gate_half_width_m;
-  const double k = profile.grid.wall_stiffness_n_per_m;
   const double y_m = 0.020;  // gear 1, between sync and engagement
+  // The gate's free play at this depth of the funnel.
+  const double w_m = gearbox::gate_free_play(profile.grid, profile.gears[kGear1], y_m).half_width_m;
+  ASSERT_LT(w_m, profile.grid.gate_half_width_m);
+  const double k = profile.grid.wall_stiffness_n_per_m;
   GearboxRenderer renderer(profile);
   renderer.reset({kPlane12_m, y_m});
   ASSERT_EQ(renderer.state().selection, SelectionState::InGate);
@@ -232,6 +234,119 @@ TEST(GearboxRenderer, BacklashWallsWhileLockedAreNarrowerThanTheGateWalls) {
   EXPECT_EQ(in_gate.last().wall_force_n.x, 0.0);
 }
 
+// The knob that used to start the fingertip's buzz on the shipped boxes: it
+// entered the gate and drifted 3.5 mm off the plane (inside the gate's 4 mm),
+// and when the gear engaged the free play stepped to the 1 mm backlash, which
+// put it 2.5 mm deep into a 60 N/mm wall in one tick (a 150 N kick). The gate
+// funnels instead: pushed in at a fixed offset, the knob meets the narrowing
+// wall progressively and the wall force never steps, engagement included.
+TEST(GearboxRenderer, GateFunnelsToTheBacklashSoTheWallForceNeverStepsWhenTheGearEngages) {
+  const gearbox::GearboxProfile profile = test::six_plus_reverse();
+  const gearbox::GearProfile& gear = profile.gears[kGear1];
+  const double k = profile.grid.wall_stiffness_n_per_m;
+  const double offset_m = 0.0035;
+  ASSERT_LT(offset_m, profile.grid.gate_half_width_m);
+  ASSERT_GT(offset_m - gear.backlash_m, 0.002);
+  const double max_slope = (profile.grid.gate_half_width_m - gear.backlash_m) /
+                           (gear.disengage_threshold_m - profile.grid.neutral_lane_half_width_m);
+  GearboxRenderer renderer(profile);
+  renderer.reset({kPlane12_m + offset_m, 0.0});
+  double previous_n = 0.0;
+  bool engaged = false;
+  for (int i = 0; i <= 500; ++i) {  // s = 0 .. 50 mm in 0.1 mm steps, at rest
+    const double s_m = i * kStep_m;
+    render_at(renderer, {kPlane12_m + offset_m, s_m});
+    const double wall_n = renderer.last().wall_force_n.x;
+    // One step moves the funnel's wall by at most slope * step.
+    EXPECT_LE(std::abs(wall_n - previous_n), k * max_slope * kStep_m * (1.0 + 1e-9))
+        << "s " << 1e3 * s_m << " mm, " << gearbox::to_string(renderer.state().selection);
+    EXPECT_LE(wall_n, 0.0) << "pushes back toward the plane";
+    previous_n = wall_n;
+    engaged = engaged || renderer.state().engaged_gear == kGear1;
+  }
+  ASSERT_TRUE(engaged);
+  ASSERT_EQ(renderer.state().selection, SelectionState::Locked);
+  // At the engaged position: the backlash wall, as before.
+  EXPECT_NEAR(previous_n, -k * (offset_m - gear.backlash_m), 1e-9);
+  // Inside the mouth of the gate the knob was free.
+  GearboxRenderer mouth(profile);
+  mouth.reset({kPlane12_m + offset_m, 0.0});
+  render_at(mouth, {kPlane12_m + offset_m, profile.grid.neutral_lane_half_width_m + kStep_m});
+  ASSERT_EQ(mouth.state().selection, SelectionState::InGate);
+  EXPECT_EQ(mouth.last().wall_force_n.x, 0.0);
+}
+
+// The funnel's wall is slanted: it pushes along its normal, back across the
+// gate and, where the gate narrows, back along it toward neutral (for both
+// gear directions); where the gate no longer narrows (engaged) only across.
+TEST(GearboxRenderer, FunnelWallPushesBackAlongTheGateWhereTheGateNarrows) {
+  const gearbox::GearboxProfile profile = test::six_plus_reverse();
+  for (const int g : {kGear1, kGear2}) {
+    const gearbox::GearProfile& gear = profile.gears[static_cast<std::size_t>(g)];
+    const double d = gear.direction;
+    const double s_m = 0.020;
+    const gearbox::GateFreePlay free_play = gearbox::gate_free_play(profile.grid, gear, s_m);
+    ASSERT_LT(free_play.slope, 0.0);
+    for (const double side : {+1.0, -1.0}) {
+      GearboxRenderer renderer(profile);
+      renderer.reset({kPlane12_m, d * s_m});
+      render_at(renderer, {kPlane12_m + side * (free_play.half_width_m + 0.0005), d * s_m});
+      ASSERT_EQ(renderer.state().selection, SelectionState::InGate);
+      const Vec2 wall_n = renderer.last().wall_force_n;
+      EXPECT_LT(side * wall_n.x, 0.0) << "gear " << gear.name << " side " << side;
+      EXPECT_LT(d * wall_n.y, 0.0) << "gear " << gear.name << ": toward neutral";
+      EXPECT_NEAR(wall_n.y, d * free_play.slope * std::abs(wall_n.x), 1e-9);
+    }
+    GearboxRenderer locked(profile);
+    locked.reset({kPlane12_m, d * gear.engaged_m});
+    render_at(locked, {kPlane12_m + gear.backlash_m + 0.0005, d * gear.engaged_m});
+    ASSERT_EQ(locked.state().selection, SelectionState::Locked);
+    EXPECT_LT(locked.last().wall_force_n.x, 0.0);
+    EXPECT_EQ(locked.last().wall_force_n.y, 0.0) << "gear " << gear.name;
+  }
+}
+
+// With its component along the gate the funnel wall's spring is the gradient
+// of 0.5 K depth^2, so a knob taken round a closed loop through it (at rest:
+// no damping) gets no net work: the wall stores energy and gives it back and
+// cannot pump the knob. An across-only wall on a narrowing gate would.
+TEST(GearboxRenderer, FunnelWallSpringDoesNoNetWorkAroundAClosedLoop) {
+  const gearbox::GearboxProfile profile = test::six_plus_reverse();
+  GearboxRenderer renderer(profile);
+  renderer.reset({kPlane12_m, 0.010});
+  // Rectangle in (offset, s): 3.0-4.5 mm off the plane, s = 10-25 mm, where
+  // the funnel's free play falls from about 3.5 to 1.8 mm.
+  const std::vector<Vec2> corners = {{kPlane12_m + 0.0030, 0.010},
+                                     {kPlane12_m + 0.0030, 0.025},
+                                     {kPlane12_m + 0.0045, 0.025},
+                                     {kPlane12_m + 0.0045, 0.010},
+                                     {kPlane12_m + 0.0030, 0.010}};
+  constexpr int kStepsPerLeg = 20000;
+  double loop_work_j = 0.0;
+  double largest_leg_work_j = 0.0;
+  Vec2 position_m = corners[0];
+  Vec2 force_n = renderer.render({0.0, position_m, {}});
+  force_n = renderer.last().wall_force_n;
+  for (std::size_t leg = 0; leg + 1 < corners.size(); ++leg) {
+    double leg_work_j = 0.0;
+    const Vec2 step_m = (corners[leg + 1] - corners[leg]) * (1.0 / kStepsPerLeg);
+    for (int i = 1; i <= kStepsPerLeg; ++i) {
+      const Vec2 next_m = corners[leg] + step_m * static_cast<double>(i);
+      render_at(renderer, next_m);
+      ASSERT_EQ(renderer.state().selection, SelectionState::InGate);
+      const Vec2 next_force_n = renderer.last().wall_force_n;
+      leg_work_j += 0.5 * dot(force_n + next_force_n, next_m - position_m);  // trapezoid
+      position_m = next_m;
+      force_n = next_force_n;
+    }
+    loop_work_j += leg_work_j;
+    largest_leg_work_j = std::max(largest_leg_work_j, std::abs(leg_work_j));
+  }
+  ASSERT_GT(largest_leg_work_j, 1e-3);  // the loop goes deep into the wall
+  EXPECT_LT(std::abs(loop_work_j), 1e-4 * largest_leg_work_j)
+      << "loop work " << loop_work_j << " J, largest leg " << largest_leg_work_j << " J";
+}
+
 TEST(GearboxRenderer, EndStopPushesBackTowardNeutralBeyondEndStop) {
   const gearbox::GearboxProfile profile = test::six_plus_reverse();
   for (const int gear_index : {kGear1, kGear2}) {
@@ -251,8 +366,8 @@ TEST(GearboxRenderer, WallsPushOutButNeverPullWhenTheKnobLeavesFast) {
   const gearbox::GearboxProfile profile = test::six_plus_reverse();
   const double depth_m = 0.0005;
   const double lane_m = profile.grid.neutral_lane_half_width_m;
-  const double w_m = profile.grid.gate_half_width_m;
   const gearbox::GearProfile& gear = profile.gears[kGear1];
+  const double w_m = gearbox::gate_free_play(profile.grid, gear, 0.02).half_width_m;
   struct Case {
     const char* wall;
     Vec2 reset_m;

@@ -404,30 +404,13 @@ std::string sequence_case_name(const ::testing::TestParamInfo<SequenceCase>& par
   return name;
 }
 
-// Known failing today (gearbox issue, acceptance item 3). With TDPA on the
-// walls and an operator that waits for a lagging knob, every other case
-// passes; the fingertip (100 N/m, 2 N s/m) on c514 and c635 still ends with
-// the knob buzzing against the engaged gear's backlash walls (hundreds of
-// samples past the allowed 3 mm) and misses a gear or two. No TDPA or MBPA
-// setting tried fixes it (docs/stability.md).
-bool sequence_known_failing(const SequenceCase& c) {
-  return c.grip == "fingertip" && c.gearbox != "c510";
-}
-
-std::vector<SequenceCase> sequence_cases_where(bool known_failing) {
-  std::vector<SequenceCase> cases;
-  for (const SequenceCase& c : sequence_cases()) {
-    if (sequence_known_failing(c) == known_failing) {
-      cases.push_back(c);
-    }
-  }
-  return cases;
-}
-
+// Every shipped gearbox with every grip, the fingertip included (it used to
+// buzz against c514's and c635's backlash walls: the gate's free play
+// stepped from 4 mm to the 1-1.5 mm backlash when the gear engaged, and the
+// operator anticipated the forces of a plan the knob was lagging; see
+// docs/gearbox-rendering.md "Gate funnel").
 INSTANTIATE_TEST_SUITE_P(ShippedGearboxesAndGrips, FullSequence,
-                         ::testing::ValuesIn(sequence_cases_where(false)), sequence_case_name);
-INSTANTIATE_TEST_SUITE_P(DISABLED_KnownFailing, FullSequence,
-                         ::testing::ValuesIn(sequence_cases_where(true)), sequence_case_name);
+                         ::testing::ValuesIn(sequence_cases()), sequence_case_name);
 
 // ---------------------------------------------------------------------------
 // Item 2: quasi-static push-and-return of every gear with a stiff grip.
