@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <functional>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -18,6 +19,22 @@ void add_simulate_command(CLI::App& parent, Action& action);
 void add_device_command(CLI::App& parent, Action& action);
 void add_gearbox_command(CLI::App& parent, Action& action);
 void add_stability_command(CLI::App& parent, Action& action);
+void add_record_command(CLI::App& parent, Action& action);
+void add_fit_command(CLI::App& parent, Action& action);
+void add_extract_command(CLI::App& parent, Action& action);
+void add_validate_command(CLI::App& parent, Action& action);
+
+// Accepts a non-negative decimal integer (seeds): CLI11's own unsigned parse
+// would take "-1" or "0x10".
+inline CLI::Validator non_negative_integer() {
+  return CLI::Validator(
+      [](std::string& text) {
+        return text.find_first_not_of("0123456789") == std::string::npos && !text.empty()
+                   ? std::string()
+                   : "expected a non-negative integer, got '" + text + "'";
+      },
+      "UINT");
+}
 
 // Exit statuses shared by all commands.
 inline constexpr int kExitOk = 0;

@@ -142,13 +142,7 @@ void add_simulate_command(CLI::App& parent, Action& action) {
   cmd->add_option("--grip", args->options.grip, "Operator grip preset: " + grips)
       ->default_str(args->options.grip);
   cmd->add_option("--seed", args->options.seed, "Seed for sensor noise (same seed, same log)")
-      ->check(CLI::Validator(
-          [](std::string& text) {
-            return text.find_first_not_of("0123456789") == std::string::npos && !text.empty()
-                       ? std::string()
-                       : "expected a non-negative integer, got '" + text + "'";
-          },
-          "UINT"))
+      ->check(non_negative_integer())
       ->default_str("1");
   cmd->add_option("--log", args->options.log_path, "Write the per-cycle telemetry CSV here");
   cmd->add_option("--gearbox", args->options.gearbox,

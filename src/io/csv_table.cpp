@@ -9,29 +9,15 @@
 #include <fmt/format.h>
 
 #include "core/input_error.hpp"
+#include "core/text.hpp"
 
 namespace gearshift::io {
 namespace {
 
-std::string_view trim(std::string_view s) noexcept {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-    s.remove_suffix(1);
-  return s;
-}
-
 std::vector<std::string_view> split_fields(std::string_view line) {
-  std::vector<std::string_view> fields;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    if (comma == std::string_view::npos) {
-      fields.push_back(trim(line.substr(start)));
-      return fields;
-    }
-    fields.push_back(trim(line.substr(start, comma - start)));
-    start = comma + 1;
-  }
+  std::vector<std::string_view> fields = split(line, ',');
+  for (std::string_view& field : fields) field = trim(field);
+  return fields;
 }
 
 std::string quoted(std::string_view s) {

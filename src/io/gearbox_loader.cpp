@@ -253,17 +253,7 @@ GearProfile read_gear(const Section& section, const std::vector<PlaneEntry>& pla
   }
   gear.plane = find_plane(section, "plane", planes,
                           section.string("plane", true, "name of the gear's plane"));
-  const toml::node* direction = section.find("direction");
-  if (direction == nullptr) {
-    section.fail("direction",
-                 "missing (expected +1 or -1: the sign of engagement toward the gear)");
-  }
-  const double direction_value =
-      section.checked_number(*direction, section.key_path("direction"), {Domain::Finite, ""});
-  if (direction_value != 1.0 && direction_value != -1.0) {
-    section.fail("direction", "expected +1 or -1, got " + number_text(direction_value));
-  }
-  gear.direction = direction_value > 0.0 ? 1 : -1;
+  gear.direction = section.direction("direction", "the sign of engagement toward the gear");
 
   gear.engaged_m = section.number("engaged_m", {Domain::Positive, "m"});
   gear.engage_threshold_m = section.number("engage_threshold_m", {Domain::Positive, "m"});

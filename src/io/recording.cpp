@@ -5,16 +5,11 @@
 #include <fmt/format.h>
 
 #include "core/input_error.hpp"
+#include "core/text.hpp"
 #include "io/csv_table.hpp"
 
 namespace gearshift::io {
 namespace {
-
-std::string_view trim(std::string_view s) noexcept {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  return s;
-}
 
 void append_number(std::string& out, double value) {
   char buffer[32];

@@ -197,6 +197,19 @@ class Section {
     return checked_number(*node, key_path(key), spec);
   }
 
+  // A direction along an axis: +1 or -1 (`meaning` says of what).
+  int direction(std::string_view key, std::string_view meaning) const {
+    const toml::node* node = find(key);
+    if (node == nullptr) {
+      fail(key, fmt::format("missing (expected +1 or -1: {})", meaning));
+    }
+    const double value = checked_number(*node, key_path(key), {Domain::Finite, ""});
+    if (value != 1.0 && value != -1.0) {
+      fail(key, "expected +1 or -1, got " + number_text(value));
+    }
+    return value > 0.0 ? 1 : -1;
+  }
+
   double number_or(std::string_view key, NumberSpec spec, double fallback) const {
     const toml::node* node = find(key);
     return node == nullptr ? fallback : checked_number(*node, key_path(key), spec);

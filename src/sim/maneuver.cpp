@@ -9,6 +9,7 @@
 
 #include "core/constants.hpp"
 #include "core/input_error.hpp"
+#include "core/text.hpp"
 
 namespace gearshift::sim {
 namespace {
@@ -49,30 +50,6 @@ constexpr const char* kSweepForm = "sweep:AXIS:AMPLITUDE_M[:PERIOD_S[:CYCLES]]";
 constexpr const char* kPushForm = "push:AXIS:FORCE_N[:RAMP_S]";
 constexpr const char* kPressForm = "press:AXIS:FORCE_N[:HOLD_S[:DITHER_N[:DITHER_HZ]]]";
 constexpr const char* kSequenceForm = "sequence:G1,G2,...";
-
-std::string_view trim(std::string_view text) noexcept {
-  constexpr std::string_view kSpace = " \t\r\n";
-  const std::size_t first = text.find_first_not_of(kSpace);
-  if (first == std::string_view::npos) {
-    return {};
-  }
-  const std::size_t last = text.find_last_not_of(kSpace);
-  return text.substr(first, last - first + 1);
-}
-
-std::vector<std::string_view> split(std::string_view text, char separator) {
-  std::vector<std::string_view> pieces;
-  std::size_t begin = 0;
-  while (true) {
-    const std::size_t end = text.find(separator, begin);
-    if (end == std::string_view::npos) {
-      pieces.push_back(text.substr(begin));
-      return pieces;
-    }
-    pieces.push_back(text.substr(begin, end - begin));
-    begin = end + 1;
-  }
-}
 
 std::string format_number(double value) {
   char buffer[32];
