@@ -1,2 +1,2 @@
-add_executable(gearshift_bench bench_simulation.cpp bench_estimation.cpp bench_stability.cpp)
-target_link_libraries(gearshift_bench PRIVATE gearshift_session benchmark::benchmark)
+add_executable(gearshift_bench bench_simulation.cpp bench_estimation.cpp bench_stability.cpp bench_fit.cpp)
+target_link_libraries(gearshift_bench PRIVATE gearshift_session gearshift_fit benchmark::benchmark)

@@ -3,6 +3,8 @@
 #   core <- gearbox <- render <- stability;  core <- estimation
 #   device, render, stability, estimation <- control
 #   sim, control <- io <- session <- app (CLI)
+#   core <- fit;  core <- physics (the lumped gearbox model behind the recorder)
+#   fit, io <- extract <- app
 add_library(gearshift_core INTERFACE)
 target_link_libraries(gearshift_core INTERFACE gearshift_options)
 
@@ -33,7 +35,20 @@ add_library(gearshift_stability STATIC
   stability/method_factory.cpp)
 target_link_libraries(gearshift_stability PUBLIC gearshift_render)
 
+# New modules list their sources by glob so a file added there builds at once.
+file(GLOB GEARSHIFT_FIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fit/*.cpp)
+add_library(gearshift_fit STATIC ${GEARSHIFT_FIT_SOURCES})
+target_link_libraries(gearshift_fit PUBLIC gearshift_core gearshift_gearbox fmt::fmt)
+
+file(GLOB GEARSHIFT_PHYSICS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/physics/*.cpp)
+add_library(gearshift_physics STATIC ${GEARSHIFT_PHYSICS_SOURCES})
+target_link_libraries(gearshift_physics PUBLIC gearshift_core)
+
 add_subdirectory(sim)
 add_subdirectory(control)
 add_subdirectory(io)
 add_subdirectory(session)
+
+file(GLOB GEARSHIFT_EXTRACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/extract/*.cpp)
+add_library(gearshift_extract STATIC ${GEARSHIFT_EXTRACT_SOURCES})
+target_link_libraries(gearshift_extract PUBLIC gearshift_fit gearshift_io gearshift_session fmt::fmt)
