@@ -1,5 +1,6 @@
-// Device presets (data/devices/*.toml) and gearbox profiles
-// (data/gearboxes/*.toml) compiled into the binary.
+// Device presets (data/devices/*.toml), gearbox profiles
+// (data/gearboxes/*.toml) and the recorder's gearbox models
+// (data/models/*.toml) compiled into the binary.
 #pragma once
 
 #include <string_view>
@@ -15,5 +16,6 @@ struct EmbeddedPreset {
 
 const std::vector<EmbeddedPreset>& embedded_presets();    // devices
 const std::vector<EmbeddedPreset>& embedded_gearboxes();  // gearbox profiles
+const std::vector<EmbeddedPreset>& embedded_gearbox_models();  // physics models (recorder)
 
 }  // namespace gearshift::io

@@ -1,0 +1,410 @@
+// Gearbox model loader (docs/recorder.md): TOML -> physics::GearboxModelParams,
+// in the house style of io/toml_input.hpp: every table is read through a
+// Section that knows its allowed keys, every error names the file and the full
+// key path on one line, the first error wins. Values are checked on their own
+// as they are read; the cross checks (order of the positions along each gate,
+// planes and stops, the inhibitor's side) follow in file order.
+#include "io/gearbox_model_loader.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "core/constants.hpp"
+#include "core/input_error.hpp"
+#include "io/toml_input.hpp"
+
+namespace gearshift::io {
+namespace {
+
+using namespace toml_input;  // NOLINT(google-build-using-namespace): io-internal helpers
+
+using physics::EngagementParams;
+using physics::GearboxModelParams;
+using physics::ModelGear;
+using physics::ModelPlane;
+using physics::SelectionParams;
+using physics::SynchronizerParams;
+
+constexpr std::int64_t kFormatVersion = 1;
+constexpr std::uintmax_t kMaxModelBytes = 1u << 20;
+
+// Short: a sum of positions prints as 0.019, not 0.019000000000000003.
+std::string metres(double value) { return fmt::format("{:.6g} m", value); }
+
+std::vector<const toml::table*> table_array(const Section& root, std::string_view key,
+                                            std::string_view meaning) {
+  const toml::array* items = root.array(key, meaning);
+  if (items == nullptr) {
+    root.fail(key, "missing (expected [[" + std::string(key) +
+                       "]] tables: " + std::string(meaning) + ")");
+  }
+  if (items->empty()) {
+    root.fail(key, "expected at least one [[" + std::string(key) + "]] table, got []");
+  }
+  std::vector<const toml::table*> tables;
+  for (std::size_t i = 0; i < items->size(); ++i) {
+    const auto* table = items->get(i)->as_table();
+    if (table == nullptr) {
+      root.fail(fmt::format("{}[{}]", key, i), "expected a table (" + std::string(meaning) +
+                                                   "), got " +
+                                                   describe_type(items->get(i)->type()));
+    }
+    tables.push_back(table);
+  }
+  return tables;
+}
+
+// Fails unless value > bound (`bound_name` says what the bound is).
+void require_above(const Section& section, std::string_view key, double value, double bound,
+                   const std::string& bound_name) {
+  if (!(value > bound)) {
+    section.fail(key, fmt::format("expected more than {} ({}), got {}", bound_name, metres(bound),
+                                  metres(value)));
+  }
+}
+
+std::vector<std::string> read_notes(const Section& root) {
+  std::vector<std::string> notes;
+  const toml::array* items = root.array("notes", "of strings");
+  if (items == nullptr) {
+    return notes;
+  }
+  for (std::size_t i = 0; i < items->size(); ++i) {
+    const auto* text = items->get(i)->as_string();
+    if (text == nullptr) {
+      root.fail(fmt::format("notes[{}]", i),
+                "expected a string, got " + describe_type(items->get(i)->type()));
+    }
+    notes.push_back(text->get());
+  }
+  return notes;
+}
+
+SynchronizerParams read_synchronizer(const Section& root) {
+  const Section s(root.table("synchronizer", "cone synchronizer constants"), "synchronizer",
+                  root.origin(),
+                  {"cone_friction", "cone_half_angle_deg", "lever_ratio", "linkage_efficiency",
+                   "blocker_stiffness_n_per_m", "blocker_damping_n_s_per_m2", "index_force_n",
+                   "index_travel_m"});
+  SynchronizerParams p;
+  p.cone_friction = s.number("cone_friction", {Domain::Positive, ""});
+  const double angle_deg = s.number("cone_half_angle_deg", {Domain::Positive, "degrees"});
+  if (angle_deg >= 45.0) {
+    s.fail(
+        "cone_half_angle_deg",
+        "expected a cone half angle below 45 degrees (typical 6-7), got " + number_text(angle_deg));
+  }
+  p.cone_half_angle_rad = angle_deg * kPi / 180.0;
+  p.lever_ratio = s.number("lever_ratio", {Domain::Positive, "knob travel per sleeve travel"});
+  p.linkage_efficiency = s.number("linkage_efficiency", {Domain::Probability, ""});
+  if (p.linkage_efficiency <= 0.0) {
+    s.fail("linkage_efficiency", "expected an efficiency in (0, 1], got 0");
+  }
+  p.blocker_stiffness_n_per_m = s.number("blocker_stiffness_n_per_m", {Domain::Positive, "N/m"});
+  p.blocker_damping_n_s_per_m2 =
+      s.number("blocker_damping_n_s_per_m2", {Domain::NonNegative, "N*s/m^2 (Hunt-Crossley)"});
+  p.index_force_n = s.number("index_force_n", {Domain::NonNegative, "N"});
+  p.index_travel_m = s.number("index_travel_m", {Domain::Positive, "m"});
+  return p;
+}
+
+EngagementParams read_engagement(const Section& root) {
+  const Section s(
+      root.table("engagement", "features common to every gate"), "engagement", root.origin(),
+      {"neutral_detent_peak_n", "neutral_detent_half_width_m", "friction_n", "damping_n_s_per_m",
+       "strut_force_n", "strut_ramp_m", "strut_release_m", "dog_stiffness_n_per_m",
+       "dog_damping_n_s_per_m", "dog_slip_force_n", "dog_chamfer_depth_m", "pull_in_force_n",
+       "pull_in_length_m", "in_gear_detent_width_m", "end_stop_stiffness_n_per_m",
+       "end_stop_damping_n_s_per_m"});
+  EngagementParams p;
+  p.neutral_detent_peak_n = s.number("neutral_detent_peak_n", {Domain::NonNegative, "N"});
+  p.neutral_detent_half_width_m = s.number("neutral_detent_half_width_m", {Domain::Positive, "m"});
+  p.friction_n = s.number("friction_n", {Domain::NonNegative, "N"});
+  p.damping_n_s_per_m = s.number("damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
+  p.strut_force_n = s.number("strut_force_n", {Domain::NonNegative, "N"});
+  p.strut_ramp_m = s.number("strut_ramp_m", {Domain::Positive, "m"});
+  p.strut_release_m = s.number("strut_release_m", {Domain::Positive, "m"});
+  p.dog_stiffness_n_per_m = s.number("dog_stiffness_n_per_m", {Domain::Positive, "N/m"});
+  p.dog_damping_n_s_per_m = s.number("dog_damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
+  p.dog_slip_force_n = s.number("dog_slip_force_n", {Domain::NonNegative, "N"});
+  p.dog_chamfer_depth_m = s.number("dog_chamfer_depth_m", {Domain::NonNegative, "m"});
+  p.pull_in_force_n = s.number("pull_in_force_n", {Domain::NonNegative, "N"});
+  p.pull_in_length_m = s.number("pull_in_length_m", {Domain::Positive, "m"});
+  p.in_gear_detent_width_m = s.number("in_gear_detent_width_m", {Domain::Positive, "m"});
+  if (!(p.in_gear_detent_width_m < 0.5 * p.pull_in_length_m)) {
+    s.fail("in_gear_detent_width_m",
+           fmt::format("expected less than half of pull_in_length_m ({}), got {}",
+                       metres(0.5 * p.pull_in_length_m), metres(p.in_gear_detent_width_m)));
+  }
+  p.end_stop_stiffness_n_per_m = s.number("end_stop_stiffness_n_per_m", {Domain::Positive, "N/m"});
+  p.end_stop_damping_n_s_per_m =
+      s.number("end_stop_damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
+  return p;
+}
+
+SelectionParams read_selection(const Section& root, std::string& rest_plane_name) {
+  const Section s(root.table("selection", "the selection axis"), "selection", root.origin(),
+                  {"rest_plane", "friction_n", "damping_n_s_per_m", "bias_preload_n",
+                   "bias_rate_n_per_m", "neutral_play_m", "crossgate_detent_peak_n",
+                   "crossgate_detent_half_width_m", "neutral_lane_half_width_m",
+                   "gate_half_width_m", "gate_funnel_width_m", "gate_funnel_depth_m",
+                   "wall_stiffness_n_per_m", "wall_damping_n_s_per_m", "stop_min_m", "stop_max_m"});
+  SelectionParams p;
+  rest_plane_name = s.string("rest_plane", true, "name of the plane the knob rests on");
+  p.friction_n = s.number("friction_n", {Domain::NonNegative, "N"});
+  p.damping_n_s_per_m = s.number("damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
+  p.bias_preload_n = s.number("bias_preload_n", {Domain::NonNegative, "N"});
+  p.bias_rate_n_per_m = s.number("bias_rate_n_per_m", {Domain::NonNegative, "N/m"});
+  p.neutral_play_m = s.number("neutral_play_m", {Domain::Positive, "m"});
+  p.crossgate_detent_peak_n = s.number("crossgate_detent_peak_n", {Domain::NonNegative, "N"});
+  p.crossgate_detent_half_width_m =
+      s.number("crossgate_detent_half_width_m", {Domain::Positive, "m"});
+  p.neutral_lane_half_width_m = s.number("neutral_lane_half_width_m", {Domain::Positive, "m"});
+  p.gate_half_width_m = s.number("gate_half_width_m", {Domain::Positive, "m"});
+  p.gate_funnel_width_m = s.number("gate_funnel_width_m", {Domain::NonNegative, "m"});
+  p.gate_funnel_depth_m = s.number("gate_funnel_depth_m", {Domain::Positive, "m"});
+  p.wall_stiffness_n_per_m = s.number("wall_stiffness_n_per_m", {Domain::Positive, "N/m"});
+  p.wall_damping_n_s_per_m = s.number("wall_damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
+  p.stop_min_m = s.number("stop_min_m", {Domain::Finite, "m"});
+  p.stop_max_m = s.number("stop_max_m", {Domain::Finite, "m"});
+  require_above(s, "stop_max_m", p.stop_max_m, p.stop_min_m, "stop_min_m");
+  return p;
+}
+
+std::vector<ModelPlane> read_planes(const Section& root, const SelectionParams& selection) {
+  const std::vector<const toml::table*> tables =
+      table_array(root, "planes", "one per gate: name, selection_m");
+  std::vector<ModelPlane> planes;
+  // Neighbouring gates must leave their funnels apart.
+  const double min_gap = 2.0 * (selection.gate_half_width_m + selection.gate_funnel_width_m);
+  for (std::size_t i = 0; i < tables.size(); ++i) {
+    const Section s(*tables[i], fmt::format("planes[{}]", i), root.origin(),
+                    {"name", "selection_m"});
+    ModelPlane plane;
+    plane.name = s.string("name", true, "e.g. \"1-2\" or \"R\"");
+    if (plane.name.empty()) {
+      s.fail("name", "expected a non-empty string");
+    }
+    plane.selection_m = s.number("selection_m", {Domain::Finite, "m"});
+    for (std::size_t j = 0; j < planes.size(); ++j) {
+      if (planes[j].name == plane.name) {
+        s.fail("name", fmt::format("plane {} is defined twice (also planes[{}])",
+                                   in_quotes(plane.name), j));
+      }
+      const double gap = std::abs(planes[j].selection_m - plane.selection_m);
+      if (gap < min_gap) {
+        s.fail("selection_m",
+               fmt::format("{} is {} from plane {} (expected at least 2 * (selection."
+                           "gate_half_width_m + selection.gate_funnel_width_m) = {})",
+                           metres(plane.selection_m), metres(gap), in_quotes(planes[j].name),
+                           metres(min_gap)));
+      }
+    }
+    if (plane.selection_m - selection.gate_half_width_m <= selection.stop_min_m ||
+        plane.selection_m + selection.gate_half_width_m >= selection.stop_max_m) {
+      s.fail("selection_m",
+             fmt::format("{}: the gate reaches outside the selection stops [{}, "
+                         "{}] m (selection.stop_min_m, selection.stop_max_m)",
+                         metres(plane.selection_m), number_text(selection.stop_min_m),
+                         number_text(selection.stop_max_m)));
+    }
+    planes.push_back(std::move(plane));
+  }
+  return planes;
+}
+
+std::size_t plane_index(const Section& s, std::string_view key,
+                        const std::vector<ModelPlane>& planes, const std::string& name) {
+  std::vector<std::string> names;
+  for (std::size_t p = 0; p < planes.size(); ++p) {
+    if (planes[p].name == name) {
+      return p;
+    }
+    names.push_back(planes[p].name);
+  }
+  s.fail(key, "no plane named " + in_quotes(name) + " (expected one of " + join(names, ", ") + ")");
+}
+
+ModelGear read_gear(const Section& s, const GearboxModelParams& model) {
+  const EngagementParams& eng = model.engagement;
+  ModelGear gear;
+  gear.name = s.string("name", true, "e.g. \"1\" or \"R\"");
+  if (gear.name.empty()) {
+    s.fail("name", "expected a non-empty string");
+  }
+  gear.plane = plane_index(s, "plane", model.planes, s.string("plane", true, "the gear's plane"));
+  gear.direction = s.direction("direction", "the sign of engagement toward the gear");
+  gear.ring_contact_m = s.number("ring_contact_m", {Domain::Positive, "m"});
+  gear.blocker_m = s.number("blocker_m", {Domain::Positive, "m"});
+  gear.dog_m = s.number("dog_m", {Domain::Positive, "m"});
+  gear.engaged_m = s.number("engaged_m", {Domain::Positive, "m"});
+  gear.end_stop_m = s.number("end_stop_m", {Domain::Positive, "m"});
+  gear.reflected_inertia_kg_m2 = s.number("reflected_inertia_kg_m2", {Domain::Positive, "kg*m^2"});
+  gear.speed_difference_dynamic_rad_s =
+      s.number("speed_difference_dynamic_rad_s", {Domain::NonNegative, "rad/s"});
+  gear.speed_difference_static_rad_s =
+      s.number("speed_difference_static_rad_s", {Domain::NonNegative, "rad/s"});
+  gear.cone_count = s.number("cone_count", {Domain::Positive, "effective friction faces"});
+  gear.cone_radius_m = s.number("cone_radius_m", {Domain::Positive, "m"});
+
+  // lane < ring contact < blocker < dog < engaged < end stop, with room for
+  // the strut ramp and release and the in-gear pull-in.
+  require_above(s, "ring_contact_m", gear.ring_contact_m, model.selection.neutral_lane_half_width_m,
+                "selection.neutral_lane_half_width_m");
+  require_above(s, "blocker_m", gear.blocker_m + 1e-12, gear.ring_contact_m + eng.strut_ramp_m,
+                "ring_contact_m + engagement.strut_ramp_m");
+  require_above(s, "dog_m", gear.dog_m, gear.blocker_m + eng.strut_release_m + eng.strut_ramp_m,
+                "blocker_m + engagement.strut_release_m + engagement.strut_ramp_m");
+  require_above(s, "engaged_m", gear.engaged_m, gear.dog_m, "dog_m");
+  require_above(s, "engaged_m", gear.engaged_m - eng.pull_in_length_m,
+                gear.blocker_m + eng.strut_release_m,
+                "the pull-in (engaged_m - engagement.pull_in_length_m) to start after blocker_m + "
+                "engagement.strut_release_m; engaged_m - pull_in_length_m");
+  require_above(s, "end_stop_m", gear.end_stop_m, gear.engaged_m, "engaged_m");
+  return gear;
+}
+
+std::vector<ModelGear> read_gears(const Section& root, const GearboxModelParams& model) {
+  const std::vector<const toml::table*> tables =
+      table_array(root, "gears", "one per gear: name, plane, direction, positions, synchronizer");
+  std::vector<ModelGear> gears;
+  for (std::size_t i = 0; i < tables.size(); ++i) {
+    const Section s(
+        *tables[i], fmt::format("gears[{}]", i), root.origin(),
+        {"name", "plane", "direction", "ring_contact_m", "blocker_m", "dog_m", "engaged_m",
+         "end_stop_m", "reflected_inertia_kg_m2", "speed_difference_dynamic_rad_s",
+         "speed_difference_static_rad_s", "cone_count", "cone_radius_m"});
+    ModelGear gear = read_gear(s, model);
+    for (std::size_t j = 0; j < gears.size(); ++j) {
+      if (gears[j].name == gear.name) {
+        s.fail("name",
+               fmt::format("gear {} is defined twice (also gears[{}])", in_quotes(gear.name), j));
+      }
+      if (gears[j].plane == gear.plane && gears[j].direction == gear.direction) {
+        s.fail("direction", fmt::format("plane {} already has gear {} in direction {:+d} "
+                                        "(gears[{}]); expected one gear per plane and direction",
+                                        in_quotes(model.planes[gear.plane].name),
+                                        in_quotes(gears[j].name), gear.direction, j));
+      }
+    }
+    gears.push_back(std::move(gear));
+  }
+  return gears;
+}
+
+void read_reverse_inhibitor(const Section& root, GearboxModelParams& model) {
+  if (root.find("reverse_inhibitor") == nullptr) {
+    return;
+  }
+  const Section s(root.table("reverse_inhibitor", "the one-way gate before R"), "reverse_inhibitor",
+                  root.origin(), {"from_m", "to_m", "force_n", "ramp_m"});
+  physics::ReverseInhibitorParams& p = model.reverse_inhibitor;
+  p.present = true;
+  p.from_m = s.number("from_m", {Domain::Finite, "m"});
+  p.to_m = s.number("to_m", {Domain::Finite, "m"});
+  p.force_n = s.number("force_n", {Domain::NonNegative, "N"});
+  p.ramp_m = s.number("ramp_m", {Domain::Positive, "m"});
+  if (!(std::abs(p.to_m - p.from_m) > 2.0 * p.ramp_m)) {
+    s.fail("to_m", fmt::format("expected the band |to_m - from_m| to be longer than 2 * ramp_m "
+                               "({}), got {}",
+                               metres(2.0 * p.ramp_m), metres(std::abs(p.to_m - p.from_m))));
+  }
+  const std::size_t reverse = model.find_gear("R");
+  if (reverse == model.gears.size()) {
+    s.fail("from_m", "a reverse inhibitor needs a gear named \"R\"");
+  }
+  const double r = model.planes[model.gears[reverse].plane].selection_m;
+  if ((p.to_m - p.from_m) * (r - p.from_m) <= 0.0 ||
+      std::abs(r - p.from_m) < std::abs(p.to_m - p.from_m)) {
+    s.fail("to_m", fmt::format("expected the band from_m -> to_m to lead toward the R plane "
+                               "({}) and end before it, got {} -> {}",
+                               metres(r), metres(p.from_m), metres(p.to_m)));
+  }
+}
+
+GearboxModelParams parse(const toml::table& document, const std::string& origin) {
+  read_header(document, origin, kGearboxModelFormat, kFormatVersion);
+  const Section root(
+      document, "", origin,
+      {"format", "version", "name", "gearbox", "description", "notes", "knob", "synchronizer",
+       "engagement", "selection", "reverse_inhibitor", "planes", "gears"});
+  GearboxModelParams model;
+  model.origin = origin;
+  model.name = root.string("name", true, "the model's name, e.g. \"C635\"");
+  model.gearbox = root.string("gearbox", true, "the gearbox profile it models, e.g. \"c635\"");
+  model.description = root.string("description", false, "one line");
+  model.notes = read_notes(root);
+  const Section knob(root.table("knob", "mass_kg"), "knob", origin, {"mass_kg"});
+  model.knob_mass_kg = knob.number("mass_kg", {Domain::Positive, "kg"});
+  model.synchronizer = read_synchronizer(root);
+  model.engagement = read_engagement(root);
+  std::string rest_plane;
+  model.selection = read_selection(root, rest_plane);
+  if (!(model.selection.neutral_lane_half_width_m >
+        0.5 * model.engagement.neutral_detent_half_width_m)) {
+    throw InputError(origin + ": selection.neutral_lane_half_width_m",
+                     fmt::format("expected more than half of engagement."
+                                 "neutral_detent_half_width_m ({}), got {}",
+                                 metres(0.5 * model.engagement.neutral_detent_half_width_m),
+                                 metres(model.selection.neutral_lane_half_width_m)));
+  }
+  model.planes = read_planes(root, model.selection);
+  const Section selection(
+      root.table("selection", ""), "selection", origin,
+      {"rest_plane", "friction_n", "damping_n_s_per_m", "bias_preload_n", "bias_rate_n_per_m",
+       "neutral_play_m", "crossgate_detent_peak_n", "crossgate_detent_half_width_m",
+       "neutral_lane_half_width_m", "gate_half_width_m", "gate_funnel_width_m",
+       "gate_funnel_depth_m", "wall_stiffness_n_per_m", "wall_damping_n_s_per_m", "stop_min_m",
+       "stop_max_m"});
+  model.selection.rest_plane = plane_index(selection, "rest_plane", model.planes, rest_plane);
+  if (std::abs(model.planes[model.selection.rest_plane].selection_m) > 1e-12) {
+    selection.fail("rest_plane",
+                   fmt::format("plane {} is at {}: expected the rest plane at selection 0 "
+                               "(positions are measured from the neutral rest point)",
+                               in_quotes(rest_plane),
+                               metres(model.planes[model.selection.rest_plane].selection_m)));
+  }
+  model.gears = read_gears(root, model);
+  read_reverse_inhibitor(root, model);
+  // Last line of defence: the model's own consistency checks.
+  try {
+    const physics::GearboxModel check(model);
+  } catch (const std::invalid_argument& error) {
+    throw InputError(origin, error.what());
+  }
+  return model;
+}
+
+}  // namespace
+
+GearboxModelParams parse_gearbox_model(std::string_view toml_text, const std::string& origin) {
+  return parse(parse_document(toml_text, origin), origin);
+}
+
+GearboxModelParams load_gearbox_model(const std::string& name_or_path, const std::string& option) {
+  if (name_or_path.empty()) {
+    throw InputError(option, "expected a model name (e.g. c635) or a path to a .toml file");
+  }
+  try {
+    return load_named(name_or_path, embedded_gearbox_models(), kMaxModelBytes, "gearbox model",
+                      "gearbox model", parse_gearbox_model);
+  } catch (const InputError& error) {
+    if (!error.where().empty()) throw;
+    throw InputError(option, error.what());
+  }
+}
+
+std::vector<std::string> embedded_gearbox_model_names() {
+  return sorted_names(embedded_gearbox_models());
+}
+
+}  // namespace gearshift::io

@@ -1,0 +1,176 @@
+#include "io/gearbox_model_loader.hpp"
+
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/input_error.hpp"
+#include "gearbox/gearbox_profile.hpp"
+#include "io/csv_table.hpp"
+#include "io/embedded_presets.hpp"
+#include "io/gearbox_loader.hpp"
+#include "physics/gearbox_model.hpp"
+
+namespace gearshift::io {
+namespace {
+
+// The text of a shipped model as compiled into the binary.
+std::string shipped_text(const std::string& name) {
+  for (const EmbeddedPreset& preset : embedded_gearbox_models()) {
+    if (preset.name == name) {
+      return std::string(preset.toml);
+    }
+  }
+  ADD_FAILURE() << "no embedded model " << name;
+  return "";
+}
+
+// The message of the InputError `parse` throws, or "" if it does not.
+template <typename Parse>
+std::string error_of(Parse&& parse) {
+  try {
+    parse();
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+// The shipped C635 model's text with `from` replaced by `to` (once).
+std::string edited_c635(const std::string& from, const std::string& to) {
+  std::string text = shipped_text("c635");
+  const std::size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) {
+    text.replace(at, from.size(), to);
+  }
+  return text;
+}
+
+TEST(GearboxModelLoader, ShippedModelsMatchTheirGearboxPatterns) {
+  for (const std::string name : {"c635", "c514"}) {
+    const physics::GearboxModelParams model = load_gearbox_model(name);
+    const gearbox::GearboxProfile profile = load_gearbox_profile(model.gearbox);
+    EXPECT_EQ(model.gearbox, name);
+    ASSERT_EQ(model.gears.size(), profile.gears.size()) << name;
+    ASSERT_EQ(model.planes.size(), profile.planes.size()) << name;
+    EXPECT_EQ(model.planes[model.selection.rest_plane].name,
+              profile.planes[profile.rest_plane].name);
+    for (const physics::ModelGear& gear : model.gears) {
+      const gearbox::GearProfile* twin = profile.find_gear(gear.name);
+      ASSERT_NE(twin, nullptr) << name << " gear " << gear.name;
+      EXPECT_EQ(gear.direction, twin->direction) << name << " gear " << gear.name;
+      EXPECT_EQ(model.planes[gear.plane].name, profile.planes[twin->plane].name)
+          << name << " gear " << gear.name;
+      // Same layout within a few millimetres (the model is the "real" box).
+      EXPECT_NEAR(model.planes[gear.plane].selection_m, profile.planes[twin->plane].selection_m,
+                  0.003);
+      EXPECT_NEAR(gear.engaged_m, twin->engaged_m, 0.003);
+    }
+    // Constructible (the model's own consistency checks pass).
+    EXPECT_NO_THROW(physics::GearboxModel{model});
+  }
+}
+
+TEST(GearboxModelLoader, ShippedSyncImpulsesFollowThePerGearScaling) {
+  // DOMAIN.md 3: 1st x1.3-1.6, 2nd x1.1-1.5, 3rd-4th x0.8-1.0, 5th-6th
+  // x0.5-0.8 of a base; impulses 3-15 N*s (reference/gearshift.md 2.3).
+  for (const std::string name : {"c635", "c514"}) {
+    const physics::GearboxModelParams model = load_gearbox_model(name);
+    const auto impulse = [&](const std::string& gear) {
+      const std::size_t g = model.find_gear(gear);
+      return physics::sync_impulse_n_s(model, g, model.gears[g].speed_difference_dynamic_rad_s);
+    };
+    const double base = impulse("3");
+    EXPECT_GT(impulse("1") / base, 1.3) << name;
+    EXPECT_GT(impulse("1"), impulse("2")) << name;
+    EXPECT_GT(impulse("2"), impulse("4")) << name;
+    EXPECT_GT(impulse("4"), impulse("5")) << name;
+    for (const physics::ModelGear& gear : model.gears) {
+      const double value = impulse(gear.name);
+      EXPECT_GE(value, 3.0) << name << " " << gear.name;
+      EXPECT_LE(value, 15.0) << name << " " << gear.name;
+    }
+  }
+}
+
+TEST(GearboxModelLoader, MissingKeyNamesFileAndKeyPath) {
+  const std::string text = edited_c635("blocker_m = 0.016\n", "");
+  const std::string message = error_of([&] { parse_gearbox_model(text, "x.toml"); });
+  EXPECT_NE(message.find("x.toml: gears[0].blocker_m: missing"), std::string::npos) << message;
+}
+
+TEST(GearboxModelLoader, PositionsOutOfOrderAreRejectedAtTheirKey) {
+  const std::string text = edited_c635("dog_m = 0.031\n", "dog_m = 0.017\n");
+  const std::string message = error_of([&] { parse_gearbox_model(text, "x.toml"); });
+  EXPECT_NE(message.find("x.toml: gears[0].dog_m: expected more than blocker_m"), std::string::npos)
+      << message;
+}
+
+TEST(GearboxModelLoader, TypoIsAnUnknownKeyWithASuggestion) {
+  const std::string text = edited_c635("cone_friction = 0.1", "cone_frction = 0.1");
+  const std::string message = error_of([&] { parse_gearbox_model(text, "x.toml"); });
+  EXPECT_NE(message.find("x.toml: synchronizer.cone_frction: unknown key (did you mean "
+                         "'cone_friction'?)"),
+            std::string::npos)
+      << message;
+}
+
+TEST(GearboxModelLoader, GearInAnUnknownPlaneListsThePlanes) {
+  const std::string text = edited_c635("plane = \"1-2\"", "plane = \"1/2\"");
+  const std::string message = error_of([&] { parse_gearbox_model(text, "x.toml"); });
+  EXPECT_NE(message.find("x.toml: gears[0].plane: no plane named \"1/2\" (expected one of R, "
+                         "1-2, 3-4, 5-6)"),
+            std::string::npos)
+      << message;
+}
+
+TEST(GearboxModelLoader, InhibitorMustLeadTowardR) {
+  const std::string text =
+      edited_c635("from_m = -0.027\nto_m = -0.032", "from_m = 0.022\nto_m = 0.025");
+  const std::string message = error_of([&] { parse_gearbox_model(text, "x.toml"); });
+  EXPECT_NE(message.find("x.toml: reverse_inhibitor.to_m: expected the band from_m -> to_m to "
+                         "lead toward the R plane"),
+            std::string::npos)
+      << message;
+}
+
+TEST(GearboxModelLoader, WrongFormatTagIsReportedFirst) {
+  const std::string message = error_of(
+      [] { parse_gearbox_model("format = \"gearshift-gearbox\"\nversion = 1\n", "x.toml"); });
+  EXPECT_NE(message.find("x.toml: format: expected \"gearshift-gearbox-model\""), std::string::npos)
+      << message;
+}
+
+TEST(GearboxModelLoader, SyntaxErrorNamesLineAndColumn) {
+  const std::string message = error_of([] {
+    parse_gearbox_model("format = \"gearshift-gearbox-model\"\nversion = = 1\n", "x.toml");
+  });
+  EXPECT_NE(message.find("x.toml:2:"), std::string::npos) << message;
+  EXPECT_NE(message.find("TOML syntax error"), std::string::npos) << message;
+}
+
+TEST(GearboxModelLoader, UnknownBareNameListsTheShippedModels) {
+  const std::string message = error_of([] { load_gearbox_model("no-such-box"); });
+  EXPECT_NE(message.find("--model: unknown gearbox model 'no-such-box': expected one of c514, "
+                         "c635 or a path to a .toml file"),
+            std::string::npos)
+      << message;
+}
+
+TEST(GearboxModelLoader, BareNameLoadsTheEmbeddedModelFromAnyDirectory) {
+  const physics::GearboxModelParams model = load_gearbox_model("c514");
+  EXPECT_EQ(model.name, "C514");
+  EXPECT_EQ(model.origin, "data/models/c514.toml");
+  EXPECT_EQ(embedded_gearbox_model_names(), (std::vector<std::string>{"c514", "c635"}));
+}
+
+TEST(GearboxModelLoader, MissingFileNamesThePath) {
+  const std::string message = error_of([] { load_gearbox_model("/nonexistent/m.toml"); });
+  EXPECT_NE(message.find("/nonexistent/m.toml"), std::string::npos) << message;
+}
+
+}  // namespace
+}  // namespace gearshift::io
