@@ -4,4 +4,5 @@
 gearshift_test(gearshift_session_tests
   SOURCES gearbox_acceptance_test.cpp ripple_identification_test.cpp
     stability_acceptance_test.cpp
+    recorder_test.cpp replay_test.cpp
   LIBS gearshift_session)

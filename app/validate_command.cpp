@@ -1,0 +1,182 @@
+// gearshift validate --profile NAME|FILE --recording REC.csv [--json] [--seed S]
+//                    [--max-rms-percent P] [--device PRESET] [--method SPEC] [--rendered OUT.csv]
+// Replays the recording on the rendered profile and compares rendered with
+// recorded force per gear and phase, with the shift-quality metrics side by
+// side (docs/validation.md).
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "core/input_error.hpp"
+#include "io/device_preset.hpp"
+#include "io/gearbox_loader.hpp"
+#include "io/recording.hpp"
+#include "session/replay.hpp"
+
+namespace gearshift::app {
+namespace {
+
+struct ValidateArgs {
+  std::string profile;
+  std::string recording;
+  std::string rendered_path;
+  session::ReplayOptions options;
+  double max_rms_percent{0.0};
+  bool json{false};
+};
+
+std::string value_or_dash(const std::optional<double>& value, double scale, int decimals) {
+  return value ? fmt::format("{:.{}f}", *value * scale, decimals) : std::string("-");
+}
+
+void print_metric(const char* name, const std::optional<double>& recorded,
+                  const std::optional<double>& rendered, double scale, int decimals) {
+  fmt::print("    {:<28} {:>10} {:>10}\n", name, value_or_dash(recorded, scale, decimals),
+             value_or_dash(rendered, scale, decimals));
+}
+
+void print_report(const session::Validation& v, const ValidateArgs& args) {
+  const session::ValidationReport& r = v.report;
+  const session::ReplayResult& replay = v.replay;
+  fmt::print("validate: profile {} against {} ({} samples)\n", r.profile, r.recording, r.samples);
+  fmt::print(
+      "  replay on {} at {:g} Hz, stability {}, grip {} ({:.0f} N/mm, {:.0f} N s/m), seed {}\n",
+      replay.device, replay.control_rate_hz, replay.stability, replay.grip,
+      args.options.grip.value_or(session::replay_grip()).stiffness_n_per_m * 1e-3,
+      args.options.grip.value_or(session::replay_grip()).damping_n_s_per_m, replay.seed);
+  fmt::print("  knob vs recorded path: RMS {:.3f} mm, max {:.3f} mm; fault {}; violations {}\n",
+             replay.rms_tracking_error_m * 1e3, replay.max_tracking_error_m * 1e3, replay.fault,
+             replay.violations.total());
+  fmt::print(
+      "  recorded force noise (estimated, removed from the RMS): selection {:.2f} N, "
+      "engagement {:.2f} N\n",
+      r.force_noise_n[0], r.force_noise_n[1]);
+  for (const session::GearComparison& g : r.gears) {
+    fmt::print("\ngear {}: {} engagement{}, peak {:.1f} N, RMS {:.2f} N = {:.2f} % of peak\n",
+               g.gear, g.engagements, g.engagements == 1 ? "" : "s", g.peak_force_n, g.error.rms_n,
+               g.error.rms_percent);
+    fmt::print("    {:<18} {:<6} {:>8} {:>9} {:>9}\n", "phase", "stroke", "samples", "RMS [N]",
+               "[% peak]");
+    for (const session::PhaseComparison& p : g.phases) {
+      fmt::print("    {:<18} {:<6} {:>8} {:9.2f} {:9.2f}\n", session::to_string(p.phase),
+                 session::to_string(p.stroke), p.error.samples, p.error.rms_n, p.error.rms_percent);
+    }
+    fmt::print("    {:<28} {:>10} {:>10}\n", "metric", "recorded", "rendered");
+    const session::GearMetrics& a = g.recorded;
+    const session::GearMetrics& b = g.rendered;
+    print_metric("sync peak [N]", a.sync_peak_n, b.sync_peak_n, 1.0, 1);
+    print_metric("sync impulse [N s]", a.sync_impulse_n_s, b.sync_impulse_n_s, 1.0, 3);
+    print_metric("second bump [N]", a.second_bump_peak_n, b.second_bump_peak_n, 1.0, 1);
+    print_metric("second bump / sync peak", a.second_bump_ratio, b.second_bump_ratio, 1.0, 2);
+    print_metric("effort, push [J]", a.effort_j, b.effort_j, 1.0, 3);
+    print_metric("neutral detent peak [N]", a.neutral_detent_peak_n, b.neutral_detent_peak_n, 1.0,
+                 1);
+    print_metric("in-gear detent (pull) [N]", a.in_gear_detent_peak_n, b.in_gear_detent_peak_n, 1.0,
+                 1);
+    print_metric("hysteresis, free travel [N]", a.hysteresis_n, b.hysteresis_n, 1.0, 1);
+    print_metric("free play in gear [mm]", a.free_play_m, b.free_play_m, 1e3, 2);
+  }
+  const session::CrossgateComparison& c = r.crossgate;
+  fmt::print("\ncrossgate (neutral lane): {} samples, peak {:.1f} N, RMS {:.2f} N = {:.2f} %\n",
+             c.error.samples, c.peak_force_n, c.error.rms_n, c.error.rms_percent);
+  fmt::print("    {:<28} {:>10} {:>10}\n", "metric", "recorded", "rendered");
+  print_metric("peak toward +selection [N]", c.recorded.peak_toward_positive_n,
+               c.rendered.peak_toward_positive_n, 1.0, 1);
+  print_metric("peak toward -selection [N]", c.recorded.peak_toward_negative_n,
+               c.rendered.peak_toward_negative_n, 1.0, 1);
+  if (r.worst_rms_percent) {
+    fmt::print("\nworst gear RMS: {:.2f} % of the gear's peak force\n", *r.worst_rms_percent);
+  } else {
+    fmt::print("\nno engagement of any gear of {} found in the recording\n", r.profile);
+  }
+}
+
+}  // namespace
+
+void add_validate_command(CLI::App& parent, Action& action) {
+  auto args = std::make_shared<ValidateArgs>();
+  CLI::App* cmd = parent.add_subcommand(
+      "validate",
+      "Replay a recording on a rendered gearbox profile and compare rendered with recorded "
+      "force: RMS per gear and phase, and shift-quality metrics side by side.");
+  cmd->add_option("--profile", args->profile,
+                  "Gearbox profile: a built-in name (" +
+                      fmt::format("{}", fmt::join(io::embedded_gearbox_names(), ", ")) +
+                      ") or a TOML file")
+      ->required();
+  cmd->add_option("--recording", args->recording,
+                  "Recording CSV (docs/recording-format.md) to replay")
+      ->required();
+  cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the tables");
+  cmd->add_option("--seed", args->options.seed, "Seed for the simulated device's sensor noise")
+      ->check(non_negative_integer())
+      ->default_str("1");
+  cmd->add_option("--max-rms-percent", args->max_rms_percent,
+                  "Exit with status 1 if any gear's RMS error exceeds this % of its peak force "
+                  "(acceptance: 3.2)");
+  cmd->add_option("--device", args->options.device, "Device preset name or TOML file to replay on")
+      ->default_str(std::string(io::kDefaultDevicePreset));
+  cmd->add_option("--method", args->options.stability,
+                  "Stability method on the stiff part (docs/stability.md)")
+      ->default_str(args->options.stability);
+  cmd->add_option("--rendered", args->rendered_path,
+                  "Also write the rendered recording (same format and time base) here");
+
+  cmd->callback([cmd, args, &action]() {
+    const bool has_limit = cmd->count("--max-rms-percent") > 0;
+    action = [args, has_limit]() {
+      if (has_limit && (!std::isfinite(args->max_rms_percent) || args->max_rms_percent <= 0.0)) {
+        throw InputError("--max-rms-percent", "expected a positive percentage, e.g. 3.2");
+      }
+      const gearbox::GearboxProfile profile = io::load_gearbox_profile(args->profile);
+      const io::Recording recording = io::read_recording(args->recording);
+      const session::Validation v = session::validate_profile(profile, recording, args->options);
+      if (!args->rendered_path.empty()) {
+        io::write_recording(args->rendered_path, v.replay.rendered);
+      }
+      const bool exceeded = has_limit && v.report.worst_rms_percent &&
+                            *v.report.worst_rms_percent > args->max_rms_percent;
+      if (args->json) {
+        nlohmann::json j = session::to_json(v.report);
+        j["replay"] = {{"device", v.replay.device},
+                       {"control_rate_hz", v.replay.control_rate_hz},
+                       {"stability", v.replay.stability},
+                       {"grip", v.replay.grip},
+                       {"seed", v.replay.seed},
+                       {"fault", v.replay.fault},
+                       {"violations", v.replay.violations.total()},
+                       {"gears_reached", v.replay.gears_reached},
+                       {"rms_tracking_error_m", v.replay.rms_tracking_error_m},
+                       {"max_tracking_error_m", v.replay.max_tracking_error_m}};
+        j["max_rms_percent"] = has_limit ? nlohmann::json(args->max_rms_percent) : nullptr;
+        j["within_limit"] = !exceeded;
+        std::puts(j.dump(2).c_str());
+      } else {
+        print_report(v, *args);
+        if (has_limit) {
+          fmt::print("limit {:g} %: {}\n", args->max_rms_percent, exceeded ? "EXCEEDED" : "ok");
+        }
+      }
+      if (v.replay.fault != "none") {
+        std::fprintf(stderr, "gearshift: warning: the replay ended in a latched fault (%s)\n",
+                     v.replay.fault.c_str());
+      }
+      if (!v.report.worst_rms_percent) {
+        std::fprintf(stderr,
+                     "gearshift: warning: %s: no engagement of any gear of %s found (the knob "
+                     "never left the neutral lane in a plane with a gear)\n",
+                     args->recording.c_str(), profile.name.c_str());
+      }
+      std::fflush(stdout);
+      return exceeded ? kExitFault : kExitOk;
+    };
+  });
+}
+
+}  // namespace gearshift::app

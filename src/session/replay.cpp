@@ -1,0 +1,457 @@
+#include "session/replay.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "control/telemetry.hpp"
+#include "core/input_error.hpp"
+#include "io/device_preset.hpp"
+#include "io/gearbox_loader.hpp"
+#include "kinematics/spherical_lever.hpp"
+#include "session/simulation_session.hpp"
+
+namespace gearshift::session {
+
+const sim::GripPreset& replay_grip() {
+  static const sim::GripPreset grip{
+      "replay", "stiff position servo replaying a recorded path (test robot with a knob load cell)",
+      0.0,       // no attached mass: the load force is the force at the knob
+      100000.0,  // 100 N/mm
+      400.0,     // N s/m
+      300.0};    // above the envelope's 150 N, so the envelope stays the limit
+  return grip;
+}
+
+namespace {
+
+std::string sample_where(const io::Recording& recording, std::size_t i) {
+  if (i < recording.line_of_row.size()) {
+    return recording.origin + ":" + std::to_string(recording.line_of_row[i]);
+  }
+  return recording.origin + ": sample " + std::to_string(i);
+}
+
+// Largest |selection| and |engagement| the device's joint limits allow.
+Vec2 workspace_half_extent_m(const sim::LeverModel& model) {
+  const kinematics::SphericalLever lever(model.geometry);
+  const sim::JointLimitParams& sel = model.axes[0].limits;
+  const sim::JointLimitParams& eng = model.axes[1].limits;
+  return {std::min(std::abs(lever.knob_coordinates({sel.min_rad, 0.0}).x),
+                   std::abs(lever.knob_coordinates({sel.max_rad, 0.0}).x)),
+          std::min(std::abs(lever.knob_coordinates({0.0, eng.min_rad}).y),
+                   std::abs(lever.knob_coordinates({0.0, eng.max_rad}).y))};
+}
+
+void check_options(const ReplayOptions& options) {
+  const auto check = [](double value, double max, const char* what) {
+    if (!std::isfinite(value) || value < 0.0 || value > max) {
+      throw InputError(what, "expected a duration in [0, " + std::to_string(max) + "] s");
+    }
+  };
+  check(options.path_smoothing_s, 0.1, "path_smoothing_s");
+  check(options.force_smoothing_s, 0.1, "force_smoothing_s");
+  check(options.preroll_s, 10.0, "preroll_s");
+}
+
+// Linear interpolation of per-cycle values at time t (times ascending).
+template <typename T>
+T interpolate(const std::vector<double>& times, const std::vector<T>& values, double t,
+              std::size_t& cursor) {
+  if (t <= times.front()) {
+    return values.front();
+  }
+  if (t >= times.back()) {
+    return values.back();
+  }
+  while (cursor + 1 < times.size() && times[cursor + 1] < t) {
+    ++cursor;
+  }
+  const double span = times[cursor + 1] - times[cursor];
+  const double a = span > 0.0 ? (t - times[cursor]) / span : 0.0;
+  return values[cursor] * (1.0 - a) + values[cursor + 1] * a;
+}
+
+}  // namespace
+
+ReplayPath make_replay_path(const io::Recording& recording, const ReplayOptions& options) {
+  ReplayPath path;
+  const std::size_t n = recording.size();
+  path.time_s = recording.time_s;
+  const SmoothedSignal x =
+      smooth_local_quadratic(recording.time_s, recording.selection_m, options.path_smoothing_s);
+  const SmoothedSignal y =
+      smooth_local_quadratic(recording.time_s, recording.engagement_m, options.path_smoothing_s);
+  const SmoothedSignal fx = smooth_local_quadratic(recording.time_s, recording.force_selection_n,
+                                                   options.force_smoothing_s);
+  const SmoothedSignal fy = smooth_local_quadratic(recording.time_s, recording.force_engagement_n,
+                                                   options.force_smoothing_s);
+  path.position_m.resize(n);
+  path.velocity_m_s.resize(n);
+  path.force_n.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    path.position_m[i] = {x.value[i], y.value[i]};
+    path.velocity_m_s[i] = {x.derivative[i], y.derivative[i]};
+    path.force_n[i] = options.force_feedforward ? Vec2{fx.value[i], fy.value[i]} : Vec2{};
+  }
+  return path;
+}
+
+sim::HandTarget RecordedPathFollower::target_at(double t_rec_s) const noexcept {
+  const std::vector<double>& t = path_.time_s;
+  if (t.empty()) {
+    return {};
+  }
+  if (t_rec_s <= t.front()) {
+    return {path_.position_m.front(), Vec2{}, path_.force_n.front()};
+  }
+  if (t_rec_s >= t.back()) {
+    return {path_.position_m.back(), Vec2{}, path_.force_n.back()};
+  }
+  if (cursor_ + 1 >= t.size() || t[cursor_] > t_rec_s) {
+    // Time went back (not in a normal run): find the segment again.
+    const auto it = std::upper_bound(t.begin(), t.end(), t_rec_s);
+    cursor_ = static_cast<std::size_t>(it - t.begin()) - 1;
+  }
+  while (cursor_ + 2 < t.size() && t[cursor_ + 1] <= t_rec_s) {
+    ++cursor_;
+  }
+  const std::size_t i = cursor_;
+  const double span = t[i + 1] - t[i];
+  const double a = span > 0.0 ? (t_rec_s - t[i]) / span : 0.0;
+  const auto mix = [a](Vec2 p, Vec2 q) { return p * (1.0 - a) + q * a; };
+  return {mix(path_.position_m[i], path_.position_m[i + 1]),
+          mix(path_.velocity_m_s[i], path_.velocity_m_s[i + 1]),
+          mix(path_.force_n[i], path_.force_n[i + 1])};
+}
+
+Vec2 RecordedPathFollower::knob_force_n(const sim::KnobKinematics& knob) noexcept {
+  return hand_.force_n(target_at(knob.time_s + time_offset_s_), knob.position_m, knob.velocity_m_s);
+}
+
+ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
+                              const io::Recording& recording, const ReplayOptions& options) {
+  recording.check();
+  check_options(options);
+  if (recording.size() < 2) {
+    throw InputError(recording.origin, "expected at least two samples to replay");
+  }
+  const std::string device =
+      options.device.empty() ? std::string(io::kDefaultDevicePreset) : options.device;
+  const sim::LeverModel model = io::load_device_preset(device);
+  const double rate_hz = resolve_control_rate(model, options.rate_hz);
+  const Vec2 extent = workspace_half_extent_m(model);
+  io::check_gearbox_fits_workspace(profile, extent.x, extent.y);
+  for (std::size_t i = 0; i < recording.size(); ++i) {
+    if (std::abs(recording.selection_m[i]) > extent.x ||
+        std::abs(recording.engagement_m[i]) > extent.y) {
+      char text[160];
+      std::snprintf(text, sizeof text,
+                    "knob at (%.4f, %.4f) m lies outside the workspace of device '%s' "
+                    "(|selection| <= %.4f m, |engagement| <= %.4f m)",
+                    recording.selection_m[i], recording.engagement_m[i], model.name.c_str(),
+                    extent.x, extent.y);
+      throw InputError(sample_where(recording, i), text);
+    }
+  }
+
+  SimulationOptions session{};
+  session.device = device;
+  session.rate_hz = rate_hz;
+  session.seed = options.seed;
+  session.stability = options.stability;
+  session.ripple_compensation = options.ripple_compensation;
+  session.estimator = options.estimator;
+  // The rig's own operator is built but never attached: the replay grip
+  // replaces it as the knob's load.
+  session.maneuver = {"hold:0.1"};
+  SimulationRig rig(model, session, rate_hz, &profile);
+
+  const sim::GripPreset grip = options.grip.value_or(replay_grip());
+  const ReplayPath path = make_replay_path(recording, options);
+  const double t0 = recording.time_s.front();
+  const double offset_s = t0 - options.preroll_s;  // recording time = plant time + offset
+  RecordedPathFollower follower(grip, path, offset_s);
+  rig.plant().attach_load(&follower);
+  // Start at rest at the recording's first (smoothed) point.
+  const Vec2 start_m = path.position_m.front();
+  rig.plant().set_state(rig.plant().kinematics().joint_angles_from_knob(start_m), Vec2{});
+  rig.gearbox_renderer()->reset(start_m);
+
+  const double period_s = rig.period_s();
+  const double span_s = recording.time_s.back() - t0 + options.preroll_s;
+  const auto cycles = static_cast<std::uint64_t>(std::ceil(span_s / period_s)) + 1;
+  std::vector<double> cycle_time_s;
+  std::vector<Vec2> cycle_position_m;
+  std::vector<Vec2> cycle_force_n;
+  cycle_time_s.reserve(cycles + 1);
+  cycle_position_m.reserve(cycles + 1);
+  cycle_force_n.reserve(cycles + 1);
+  cycle_time_s.push_back(offset_s + rig.plant().time_s());
+  cycle_position_m.push_back(rig.plant().truth().knob_position_m);
+  cycle_force_n.push_back(rig.plant().truth().load_force_n);
+
+  ReplayResult result;
+  result.device = model.name;
+  result.stability = rig.stability().name();
+  result.grip = grip.name;
+  result.control_rate_hz = rate_hz;
+  result.seed = options.seed;
+  int last_engaged = gearbox::kNoGear;
+  control::TelemetrySample discard{};
+  rig.loop().enable(0.0);
+  for (std::uint64_t k = 0; k < cycles; ++k) {
+    rig.cycle(static_cast<double>(k) * period_s);
+    // Nobody logs: keep the ring empty so the tick never counts drops.
+    while (rig.telemetry().try_pop(discard)) {
+    }
+    const sim::PlantTruth& truth = rig.plant().truth();
+    cycle_time_s.push_back(offset_s + truth.time_s);
+    cycle_position_m.push_back(truth.knob_position_m);
+    cycle_force_n.push_back(truth.load_force_n);
+    const int engaged = rig.gearbox_renderer()->state().engaged_gear;
+    if (engaged != gearbox::kNoGear && engaged != last_engaged) {
+      result.gears_reached.push_back(profile.gears[static_cast<std::size_t>(engaged)].name);
+    }
+    last_engaged = engaged;
+  }
+  rig.loop().disable();
+  result.fault = control::to_string(rig.loop().fault());
+  result.violations = rig.gearbox_renderer()->violations();
+
+  io::Recording& out = result.rendered;
+  out.origin = recording.origin + " (rendered on " + profile.name + ")";
+  out.metadata = recording.metadata;
+  out.add_meta("replay", "profile " + profile.name + " on device " + model.name + ", stability " +
+                             result.stability + ", grip " + grip.name + ", seed " +
+                             std::to_string(options.seed));
+  std::size_t cursor = 0;
+  double sum_sq = 0.0;
+  for (std::size_t i = 0; i < recording.size(); ++i) {
+    const double t = recording.time_s[i];
+    const Vec2 p = interpolate(cycle_time_s, cycle_position_m, t, cursor);
+    std::size_t force_cursor = cursor;
+    const Vec2 f = interpolate(cycle_time_s, cycle_force_n, t, force_cursor);
+    out.push_back(t, p.x, p.y, f.x, f.y);
+    const double error = norm(p - path.position_m[i]);
+    sum_sq += error * error;
+    result.max_tracking_error_m = std::max(result.max_tracking_error_m, error);
+  }
+  result.rms_tracking_error_m = std::sqrt(sum_sq / static_cast<double>(recording.size()));
+  return result;
+}
+
+// ---------------------------------------------------------------------------
+// Comparison
+
+namespace {
+
+// Accumulates squared errors of one group.
+struct ErrorSum {
+  std::size_t samples{0};
+  double sum_sq{0.0};
+  void add(double error) {
+    ++samples;
+    sum_sq += error * error;
+  }
+  ForceError finish(double noise_n, double peak_n) const {
+    ForceError e;
+    e.samples = samples;
+    if (samples == 0) {
+      return e;
+    }
+    const double mean_sq = sum_sq / static_cast<double>(samples);
+    e.raw_rms_n = std::sqrt(mean_sq);
+    e.rms_n = std::sqrt(std::max(0.0, mean_sq - noise_n * noise_n));
+    e.rms_percent = peak_n > 0.0 ? 100.0 * e.rms_n / peak_n : 0.0;
+    return e;
+  }
+};
+
+void check_same_time_base(const io::Recording& recorded, const io::Recording& rendered) {
+  if (rendered.size() != recorded.size()) {
+    throw InputError(rendered.origin, "expected " + std::to_string(recorded.size()) +
+                                          " samples at the recording's times, got " +
+                                          std::to_string(rendered.size()));
+  }
+  for (std::size_t i = 0; i < recorded.size(); ++i) {
+    if (std::abs(rendered.time_s[i] - recorded.time_s[i]) > 1e-9) {
+      throw InputError(sample_where(rendered, i), "expected the recording's sample time " +
+                                                      std::to_string(recorded.time_s[i]) +
+                                                      " s, got " +
+                                                      std::to_string(rendered.time_s[i]) + " s");
+    }
+  }
+}
+
+}  // namespace
+
+ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
+                                    const io::Recording& recorded, const io::Recording& rendered) {
+  recorded.check();
+  rendered.check();
+  check_same_time_base(recorded, rendered);
+  ValidationReport report;
+  report.profile = profile.name;
+  report.recording = recorded.origin;
+  report.samples = recorded.size();
+  const std::size_t n = recorded.size();
+  report.force_noise_n = {noise_standard_deviation(recorded.force_selection_n),
+                          noise_standard_deviation(recorded.force_engagement_n)};
+  const Segmentation segmentation = segment_recording(recorded, profile);
+  const ShiftQuality recorded_quality = compute_shift_quality(recorded, profile, segmentation);
+  const ShiftQuality rendered_quality = compute_shift_quality(rendered, profile);
+  const std::vector<double> smooth_engagement_force =
+      smooth_local_quadratic(recorded.time_s, recorded.force_engagement_n, kPeakSmoothingS).value;
+  const std::vector<double> smooth_selection_force =
+      smooth_local_quadratic(recorded.time_s, recorded.force_selection_n, kPeakSmoothingS).value;
+
+  const double noise_y = report.force_noise_n[1];
+  for (std::size_t g = 0; g < profile.gears.size(); ++g) {
+    GearComparison gear;
+    gear.gear = profile.gears[g].name;
+    ErrorSum all;
+    std::array<std::array<ErrorSum, 2>, kPhaseCount> phases{};
+    for (std::size_t k = 0; k < n; ++k) {
+      const SampleLabel& label = segmentation.labels[k];
+      if (label.gear != static_cast<int>(g)) {
+        continue;
+      }
+      const double error = rendered.force_engagement_n[k] - recorded.force_engagement_n[k];
+      all.add(error);
+      phases[static_cast<std::size_t>(label.phase)][label.stroke == Stroke::Push ? 0 : 1].add(
+          error);
+      gear.peak_force_n = std::max(gear.peak_force_n, std::abs(smooth_engagement_force[k]));
+    }
+    if (all.samples == 0) {
+      continue;
+    }
+    for (const Engagement& e : segmentation.engagements) {
+      gear.engagements += e.gear == g ? 1 : 0;
+    }
+    gear.error = all.finish(noise_y, gear.peak_force_n);
+    for (std::size_t stroke = 0; stroke < 2; ++stroke) {
+      for (std::size_t p = 0; p < kPhaseCount; ++p) {
+        if (phases[p][stroke].samples == 0) {
+          continue;
+        }
+        gear.phases.push_back({static_cast<Phase>(p), stroke == 0 ? Stroke::Push : Stroke::Pull,
+                               phases[p][stroke].finish(noise_y, gear.peak_force_n)});
+      }
+    }
+    const auto metrics_of = [&](const ShiftQuality& quality) {
+      for (const GearMetrics& m : quality.gears) {
+        if (m.gear == gear.gear) {
+          return m;
+        }
+      }
+      GearMetrics none;
+      none.gear = gear.gear;
+      return none;
+    };
+    gear.recorded = metrics_of(recorded_quality);
+    gear.rendered = metrics_of(rendered_quality);
+    report.worst_rms_percent =
+        std::max(report.worst_rms_percent.value_or(0.0), gear.error.rms_percent);
+    report.gears.push_back(std::move(gear));
+  }
+
+  ErrorSum lane;
+  const double lane_m = profile.grid.neutral_lane_half_width_m;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (segmentation.labels[k].gear >= 0 || std::abs(recorded.engagement_m[k]) >= lane_m) {
+      continue;
+    }
+    lane.add(rendered.force_selection_n[k] - recorded.force_selection_n[k]);
+    report.crossgate.peak_force_n =
+        std::max(report.crossgate.peak_force_n, std::abs(smooth_selection_force[k]));
+  }
+  report.crossgate.error = lane.finish(report.force_noise_n[0], report.crossgate.peak_force_n);
+  report.crossgate.recorded = recorded_quality.crossgate;
+  report.crossgate.rendered = rendered_quality.crossgate;
+  return report;
+}
+
+Validation validate_profile(const gearbox::GearboxProfile& profile, const io::Recording& recording,
+                            const ReplayOptions& options) {
+  Validation v;
+  v.replay = replay_recording(profile, recording, options);
+  v.report = compare_recordings(profile, recording, v.replay.rendered);
+  return v;
+}
+
+namespace {
+
+nlohmann::json optional_json(const std::optional<double>& value) {
+  return value ? nlohmann::json(*value) : nlohmann::json(nullptr);
+}
+
+nlohmann::json error_json(const ForceError& e) {
+  return {{"samples", e.samples},
+          {"rms_n", e.rms_n},
+          {"raw_rms_n", e.raw_rms_n},
+          {"rms_percent", e.rms_percent}};
+}
+
+}  // namespace
+
+nlohmann::json to_json(const GearMetrics& m) {
+  return {{"engagements", m.engagements},
+          {"sync_peak_n", optional_json(m.sync_peak_n)},
+          {"sync_impulse_n_s", optional_json(m.sync_impulse_n_s)},
+          {"second_bump_peak_n", optional_json(m.second_bump_peak_n)},
+          {"second_bump_ratio", optional_json(m.second_bump_ratio)},
+          {"effort_j", optional_json(m.effort_j)},
+          {"neutral_detent_peak_n", optional_json(m.neutral_detent_peak_n)},
+          {"in_gear_detent_peak_n", optional_json(m.in_gear_detent_peak_n)},
+          {"hysteresis_n", optional_json(m.hysteresis_n)},
+          {"free_play_m", optional_json(m.free_play_m)}};
+}
+
+nlohmann::json to_json(const CrossgateMetrics& m) {
+  return {{"samples", m.samples},
+          {"peak_toward_positive_n", optional_json(m.peak_toward_positive_n)},
+          {"peak_toward_negative_n", optional_json(m.peak_toward_negative_n)}};
+}
+
+nlohmann::json to_json(const ValidationReport& r) {
+  using nlohmann::json;
+  json gears = json::array();
+  for (const GearComparison& g : r.gears) {
+    json phases = json::array();
+    for (const PhaseComparison& p : g.phases) {
+      json entry = error_json(p.error);
+      entry["phase"] = to_string(p.phase);
+      entry["stroke"] = to_string(p.stroke);
+      phases.push_back(std::move(entry));
+    }
+    gears.push_back(
+        {{"gear", g.gear},
+         {"engagements", g.engagements},
+         {"samples", g.error.samples},
+         {"peak_force_n", g.peak_force_n},
+         {"rms_n", g.error.rms_n},
+         {"raw_rms_n", g.error.raw_rms_n},
+         {"rms_percent", g.error.rms_percent},
+         {"phases", phases},
+         {"metrics", {{"recorded", to_json(g.recorded)}, {"rendered", to_json(g.rendered)}}}});
+  }
+  json crossgate = error_json(r.crossgate.error);
+  crossgate["peak_force_n"] = r.crossgate.peak_force_n;
+  crossgate["metrics"] = {{"recorded", to_json(r.crossgate.recorded)},
+                          {"rendered", to_json(r.crossgate.rendered)}};
+  return {
+      {"profile", r.profile},
+      {"recording", r.recording},
+      {"samples", r.samples},
+      {"force_noise_n", {{"selection", r.force_noise_n[0]}, {"engagement", r.force_noise_n[1]}}},
+      {"gears", gears},
+      {"crossgate", crossgate},
+      {"worst_rms_percent", optional_json(r.worst_rms_percent)}};
+}
+
+}  // namespace gearshift::session

@@ -1,0 +1,189 @@
+// Validation of a gearbox profile against a recording (issue 5; DOMAIN.md 8;
+// docs/validation.md): replay the recorded maneuver on the simulated lever
+// rendering the profile, then compare rendered with recorded force per gear
+// and per phase, and the shift-quality metrics side by side.
+//
+// Replay: the closed loop of a normal session (device preset, GearboxRenderer,
+// control loop, stability layer on the stiff part, safety envelope, ripple
+// compensation) with, instead of the maneuver operator, a stiff replay grip
+// whose set-point is the RECORDED knob path (smoothed, with its velocity) and
+// whose feed-forward is the recorded operator force: where the profile
+// matches the recording the knob follows the path with almost no spring
+// force, and where it does not the grip's spring makes up the difference, so
+// the force measured at the knob is what the rendered gearbox resists with
+// along the recorded path. Off-line (allocates in setup; the load itself is
+// real-time safe).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "core/vec.hpp"
+#include "gearbox/gearbox_profile.hpp"
+#include "io/recording.hpp"
+#include "render/gearbox_renderer.hpp"
+#include "session/shift_quality.hpp"
+#include "sim/hand.hpp"
+#include "sim/knob_load.hpp"
+
+namespace gearshift::session {
+
+// The replay grip: a stiff position servo, as a test robot replaying a path
+// with a load cell at the knob, not a human hand (assumptions, see
+// docs/validation.md): 100 N/mm, stiffer than every profile slope outside the
+// synchronizer ramp, so the knob goes where the recording went; 400 N s/m,
+// so that a profile ramp of up to K = 2 b / T = 800 N/mm stays passive at
+// 1 kHz (DOMAIN.md 5: b > K T / 2; c635's pre-sync ramp is 156 N/mm, and a
+// human grip's 5-30 N s/m lets the knob chatter on it); no attached mass, so
+// the load force IS the force at the knob; up to 300 N, so that the safety
+// envelope (about 136 N on thesis-akd), not the grip, is the limit.
+const sim::GripPreset& replay_grip();
+
+struct ReplayOptions {
+  std::string device;  // preset name or TOML path; empty = thesis-akd
+  std::optional<double> rate_hz;
+  std::string stability{"tdpa"};            // method on the stiff part (walls, end stops)
+  std::string ripple_compensation{"auto"};  // as a session: "identify" with a gearbox
+  std::string estimator{"bd"};
+  std::uint64_t seed{1};
+  std::optional<sim::GripPreset> grip;  // default replay_grip()
+  // Smoothing of the recorded path (position and its velocity) and of the
+  // recorded force used as feed-forward (local quadratic, +- half windows):
+  // sensor noise must neither shake the stiff grip nor be copied into the
+  // rendered force.
+  double path_smoothing_s{0.005};
+  double force_smoothing_s{0.010};
+  bool force_feedforward{true};
+  // The knob is held at the first recorded point this long before the
+  // recording starts: the envelope's force ramp-in (0.3 s) and the settling
+  // happen before the first compared sample.
+  double preroll_s{0.5};
+};
+
+// The set-point the replay grip follows, at the recording's sample times.
+struct ReplayPath {
+  std::vector<double> time_s;
+  std::vector<Vec2> position_m;
+  std::vector<Vec2> velocity_m_s;
+  std::vector<Vec2> force_n;  // feed-forward (zero without force_feedforward)
+};
+ReplayPath make_replay_path(const io::Recording& recording, const ReplayOptions& options);
+
+// The replay grip as a knob load: sim::Hand with the path as set-point.
+// `time_offset_s` maps plant time to recording time (t_rec = t + offset).
+// Before the first sample it holds the first point (zero velocity), after
+// the last the last point. Real-time safe: noexcept, no allocation.
+class RecordedPathFollower final : public sim::KnobLoad {
+ public:
+  RecordedPathFollower(const sim::GripPreset& grip, const ReplayPath& path,
+                       double time_offset_s) noexcept
+      : hand_(grip), path_(path), time_offset_s_(time_offset_s) {}
+  Vec2 knob_force_n(const sim::KnobKinematics& knob) noexcept override;
+  double attached_mass_kg() const noexcept override { return hand_.grip().mass_kg; }
+  // The set-point at recording time t_rec_s.
+  sim::HandTarget target_at(double t_rec_s) const noexcept;
+
+ private:
+  sim::Hand hand_;
+  const ReplayPath& path_;
+  double time_offset_s_;
+  mutable std::size_t cursor_{0};
+};
+
+struct ReplayResult {
+  // The rendered recording: knob position and operator force on the knob at
+  // the recording's sample times (same time base, same metadata plus
+  // "replay" lines).
+  io::Recording rendered;
+  std::string device;
+  std::string stability;
+  std::string grip;
+  double control_rate_hz{0.0};
+  std::uint64_t seed{0};
+  std::string fault{"none"};
+  render::GearboxViolations violations{};
+  std::vector<std::string> gears_reached;  // in the order the renderer engaged them
+  // Knob position against the smoothed recorded path, at the sample times.
+  double rms_tracking_error_m{0.0};
+  double max_tracking_error_m{0.0};
+};
+
+// Throws InputError for a device or option that is not valid, a profile
+// that does not fit the device, or a recording that leaves the device's
+// workspace (naming the line). Deterministic for a seed.
+ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
+                              const io::Recording& recording, const ReplayOptions& options = {});
+
+// ---------------------------------------------------------------------------
+// Comparison
+
+// RMS of rendered - recorded force over a set of samples, the recorded
+// sensor noise removed: sqrt(max(0, mean(e^2) - sigma^2)), sigma estimated
+// from the recording (noise_standard_deviation), since the noise is not part
+// of the feel and the replay renders none; raw_rms_n keeps it.
+struct ForceError {
+  std::size_t samples{0};
+  double rms_n{0.0};
+  double raw_rms_n{0.0};
+  double rms_percent{0.0};  // rms_n as % of the group's peak recorded force
+};
+
+struct PhaseComparison {
+  Phase phase{Phase::NeutralDetent};
+  Stroke stroke{Stroke::Push};
+  ForceError error;
+};
+
+struct GearComparison {
+  std::string gear;
+  int engagements{0};
+  // Largest |force along s| of the gear's samples, recorded force smoothed
+  // over +-kPeakSmoothingS so that the noise does not inflate it.
+  double peak_force_n{0.0};
+  ForceError error;                     // all samples of the gear, along engagement
+  std::vector<PhaseComparison> phases;  // phases with samples, push then pull
+  GearMetrics recorded;
+  GearMetrics rendered;
+};
+
+struct CrossgateComparison {
+  double peak_force_n{0.0};  // largest |selection force| in the lane, recorded
+  ForceError error;          // along selection
+  CrossgateMetrics recorded;
+  CrossgateMetrics rendered;
+};
+
+struct ValidationReport {
+  std::string profile;
+  std::string recording;  // origin
+  std::size_t samples{0};
+  std::array<double, 2> force_noise_n{};  // estimated recorded noise {selection, engagement}
+  std::vector<GearComparison> gears;      // profile order, gears with engagements
+  CrossgateComparison crossgate;
+  // Largest rms_percent over the gears; empty without any engagement.
+  std::optional<double> worst_rms_percent;
+};
+
+// `rendered` must have the recording's sample times (replay_recording's
+// output); throws InputError otherwise. Gears, phases and strokes come from
+// the RECORDED positions.
+ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
+                                    const io::Recording& recorded, const io::Recording& rendered);
+
+struct Validation {
+  ReplayResult replay;
+  ValidationReport report;
+};
+Validation validate_profile(const gearbox::GearboxProfile& profile, const io::Recording& recording,
+                            const ReplayOptions& options = {});
+
+nlohmann::json to_json(const ValidationReport& report);
+nlohmann::json to_json(const GearMetrics& metrics);
+nlohmann::json to_json(const CrossgateMetrics& metrics);
+
+}  // namespace gearshift::session
