@@ -50,6 +50,10 @@ int run(int argc, char** argv) {
   add_device_command(app, action);
   add_gearbox_command(app, action);
   add_stability_command(app, action);
+  add_record_command(app, action);
+  add_fit_command(app, action);
+  add_extract_command(app, action);
+  add_validate_command(app, action);
 
   try {
     app.parse(argc, argv);

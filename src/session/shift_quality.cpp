@@ -4,23 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#include "core/statistics.hpp"
+
 namespace gearshift::session {
 namespace {
-
-// Median of a copy (nth_element reorders).
-double median_of(std::vector<double> values) {
-  if (values.empty()) {
-    return 0.0;
-  }
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  double upper = *middle;
-  if (values.size() % 2 == 0) {
-    const double lower = *std::max_element(values.begin(), middle);
-    return 0.5 * (lower + upper);
-  }
-  return upper;
-}
 
 // Least-squares polynomial of degree <= 2 in tau (scaled time) through the
 // points; returns {value, derivative} at tau = 0.
@@ -151,13 +138,13 @@ double noise_standard_deviation(const std::vector<double>& y) {
   for (std::size_t i = 1; i + 1 < y.size(); ++i) {
     second.push_back(y[i + 1] - 2.0 * y[i] + y[i - 1]);
   }
-  const double centre = median_of(second);
+  const double centre = median(second);
   for (double& d : second) {
     d = std::abs(d - centre);
   }
   // Var(y[i+1] - 2 y[i] + y[i-1]) = 6 sigma^2 for white noise; 1.4826 * MAD
   // estimates a Gaussian's standard deviation.
-  return 1.4826 * median_of(std::move(second)) / std::sqrt(6.0);
+  return 1.4826 * median(std::move(second)) / std::sqrt(6.0);
 }
 
 const char* to_string(Phase phase) noexcept {

@@ -442,4 +442,159 @@ TEST(Cli, StabilityIdentifyPrintsTheAdaptiveMethodForEveryGear) {
   expect_one_line_error(run_cli({"stability", "identify"}), "--gearbox");
 }
 
+// ---------------------------------------------------------------------------
+// From recordings to profiles (issue 5): record, fit, validate.
+
+TEST(Cli, RecordWritesASyntheticRecordingWithItsTruth) {
+  const fs::path rec = scratch_dir() / "rec.csv";
+  const CliResult r = run_cli({"record", "--model", "c635", "--maneuver", "dynamic:3",
+                               "--repetitions", "1", "-o", rec.string(), "--json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string text = slurp(rec);
+  EXPECT_EQ(text.rfind("# gearbox: c635\n", 0), 0U);
+  EXPECT_NE(text.find("\ntime_s,selection_m,engagement_m,force_selection_n,force_engagement_n\n"),
+            std::string::npos);
+  EXPECT_NE(text.find("# synthetic:"), std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("truth")) << r.out;
+  EXPECT_FALSE(fs::exists(rec.string() + ".partial"));
+}
+
+TEST(Cli, RecordWithABadManeuverExitsTwoAndWritesNothing) {
+  const fs::path rec = scratch_dir() / "rec.csv";
+  expect_one_line_error(
+      run_cli({"record", "--model", "c635", "--maneuver", "static:9", "-o", rec.string()}),
+      "--maneuver");
+  EXPECT_FALSE(fs::exists(rec));
+  EXPECT_FALSE(fs::exists(rec.string() + ".partial"));
+}
+
+TEST(Cli, FitPrintsEverySegmentCountAndChoosesTheTrueOne) {
+  const fs::path csv = scratch_dir() / "xy.csv";
+  {
+    std::ofstream out(csv);
+    out << "# three segments, no noise\nposition_m,force_n\n";
+    for (int i = 0; i <= 300; ++i) {
+      const double x = i * 1e-4;  // 0..30 mm
+      const double y = x < 0.01
+                           ? 1000.0 * x
+                           : (x < 0.02 ? 10.0 - 500.0 * (x - 0.01) : 5.0 + 2000.0 * (x - 0.02));
+      out << x << "," << y << "\n";
+    }
+  }
+  const CliResult r = run_cli(
+      {"fit", csv.string(), "--x", "position_m", "--y", "force_n", "--segments", "1..6", "--json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["fits"].size(), 6U);
+  EXPECT_EQ(j["chosen_segments"], 3);
+  const nlohmann::json& three = j["fits"][2];
+  EXPECT_EQ(three["segments"], 3);
+  EXPECT_EQ(three["knots_x"].size(), 4U);
+  EXPECT_NEAR(three["knots_x"][1].get<double>(), 0.01, 2e-4);
+  EXPECT_NEAR(three["knots_x"][2].get<double>(), 0.02, 2e-4);
+  EXPECT_LT(three["sse"].get<double>(), 1e-6);
+  const CliResult text = run_cli({"fit", csv.string(), "--x", "position_m", "--y", "force_n"});
+  ASSERT_EQ(text.status, 0) << text.err;
+  EXPECT_NE(text.out.find("chosen"), std::string::npos) << text.out;
+}
+
+TEST(Cli, FitUnknownColumnOrBadSegmentsIsOneLineError) {
+  const fs::path csv = scratch_dir() / "xy.csv";
+  {
+    std::ofstream out(csv);
+    out << "a,b\n0,0\n1,1\n2,4\n3,9\n";
+  }
+  const CliResult r = run_cli({"fit", csv.string(), "--x", "a", "--y", "c"});
+  expect_one_line_error(r, "no column 'c'");
+  EXPECT_NE(r.err.find("columns: a, b"), std::string::npos) << r.err;
+  expect_one_line_error(
+      run_cli({"fit", csv.string(), "--x", "a", "--y", "b", "--segments", "5..2"}), "--segments");
+}
+
+TEST(Cli, FitOnAFileWithABadRowNamesItsLine) {
+  const fs::path csv = scratch_dir() / "xy.csv";
+  {
+    std::ofstream out(csv);
+    out << "a,b\n0,0\n1,oops\n";
+  }
+  expect_one_line_error(run_cli({"fit", csv.string(), "--x", "a", "--y", "b"}), "xy.csv:3");
+}
+
+TEST(Cli, ValidateReportsEveryGearOfTheRecording) {
+  const fs::path rec = scratch_dir() / "rec.csv";
+  ASSERT_EQ(
+      run_cli({"record", "--model", "c514", "--maneuver", "static:1,R", "-o", rec.string()}).status,
+      0);
+  const CliResult r =
+      run_cli({"validate", "--profile", "c514", "--recording", rec.string(), "--json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  std::vector<std::string> gears;
+  for (const nlohmann::json& g : j["gears"]) {
+    gears.push_back(g["gear"]);
+    EXPECT_GE(g["rms_percent"].get<double>(), 0.0);
+  }
+  EXPECT_EQ(gears, (std::vector<std::string>{"1", "R"}));
+  ASSERT_TRUE(j.contains("worst_rms_percent"));
+  // A bound it cannot meet is a failed measurement: exit 1, not a crash.
+  const CliResult strict = run_cli(
+      {"validate", "--profile", "c514", "--recording", rec.string(), "--max-rms-percent", "0.001"});
+  EXPECT_EQ(strict.status, 1) << strict.err;
+}
+
+TEST(Cli, ValidateBadRecordingIsOneLineErrorNamingTheLine) {
+  const fs::path rec = scratch_dir() / "bad.csv";
+  {
+    std::ofstream out(rec);
+    out << "time_s,selection_m,engagement_m,force_selection_n,force_engagement_n\n"
+           "0,0,0,0,0\n0.002,0,0,0,0\n0.001,0,0,0,0\n";
+  }
+  expect_one_line_error(run_cli({"validate", "--profile", "c635", "--recording", rec.string()}),
+                        "bad.csv:4: time_s");
+  expect_one_line_error(run_cli({"validate", "--profile", "c635", "--recording",
+                                 (scratch_dir() / "none.csv").string()}),
+                        "none.csv");
+}
+
+TEST(Cli, ExtractWritesAProfileThatLoadsAndRenders) {
+  const fs::path dir = scratch_dir();
+  const fs::path rec = dir / "rec.csv";
+  const fs::path profile = dir / "extracted.toml";
+  ASSERT_EQ(run_cli({"record", "--model", "c514", "--maneuver", "dynamic:all;crossgate", "-o",
+                     rec.string()})
+                .status,
+            0);
+  const CliResult r =
+      run_cli({"extract", rec.string(), "--pattern", "c514", "-o", profile.string(), "--json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_TRUE(fs::exists(profile));
+  EXPECT_FALSE(fs::exists(profile.string() + ".partial"));
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("gears")) << r.out;
+  EXPECT_EQ(j["gears"].size(), 6U);
+  const CliResult check = run_cli({"gearbox", "check", profile.string()});
+  EXPECT_EQ(check.status, 0) << check.err;
+  const CliResult simulate =
+      run_cli({"simulate", "--gearbox", profile.string(), "--maneuver", "sequence:N,1,N",
+               "--method", "tdpa", "--wait-for-knob", "--json"});
+  ASSERT_EQ(simulate.status, 0) << simulate.err;
+  const nlohmann::json s = nlohmann::json::parse(simulate.out);
+  EXPECT_EQ(s["gears_reached"], nlohmann::json::array({"1"}));
+}
+
+TEST(Cli, ExtractWithAGearMissingFailsAndWritesNothing) {
+  const fs::path dir = scratch_dir();
+  const fs::path rec = dir / "rec.csv";
+  const fs::path profile = dir / "extracted.toml";
+  ASSERT_EQ(
+      run_cli({"record", "--model", "c514", "--maneuver", "static:1", "-o", rec.string()}).status,
+      0);
+  const CliResult r =
+      run_cli({"extract", rec.string(), "--pattern", "c514", "-o", profile.string()});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_FALSE(fs::exists(profile));
+  EXPECT_FALSE(fs::exists(profile.string() + ".partial"));
+}
+
 }  // namespace

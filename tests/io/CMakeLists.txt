@@ -5,4 +5,5 @@ gearshift_test(gearshift_io_tests
     preset_plant_test.cpp
     gearbox_loader_test.cpp
     recording_test.cpp
+    gearbox_writer_test.cpp
   LIBS gearshift_io)

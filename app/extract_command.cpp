@@ -1,0 +1,238 @@
+// gearshift extract REC.csv [MORE.csv ...] --pattern NAME|FILE -o PROFILE.toml
+//                  [--allow-missing] [--progress] [--json]
+// Recordings -> a complete gearbox profile (docs/extraction.md): segments
+// the recordings, measures the gates, engaged positions and synchronization,
+// fits the branches and selection curves, and writes the profile only at the
+// end, atomically, after it has been parsed back.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "commands.hpp"
+#include "core/input_error.hpp"
+#include "extract/extraction.hpp"
+#include "extract/segmentation.hpp"
+#include "gearbox/gearbox_profile.hpp"
+#include "io/gearbox_loader.hpp"
+#include "io/gearbox_writer.hpp"
+#include "io/recording.hpp"
+
+namespace gearshift::app {
+namespace {
+
+struct ExtractArgs {
+  std::vector<std::string> recordings;
+  std::string pattern;
+  std::string output;
+  bool allow_missing{false};
+  bool progress{false};
+  bool json{false};
+};
+
+// A one-line progress bar on stderr, redrawn in place.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled) {}
+  ProgressBar(const ProgressBar&) = delete;
+  ProgressBar& operator=(const ProgressBar&) = delete;
+  ~ProgressBar() { finish(); }
+
+  void update(double fraction, std::string_view stage) {
+    if (!enabled_) {
+      return;
+    }
+    constexpr int kWidth = 30;
+    const int filled = static_cast<int>(std::lround(std::clamp(fraction, 0.0, 1.0) * kWidth));
+    std::string label(stage.substr(0, 40));
+    std::fprintf(stderr, "\r[%s%s] %3d%% %-40s",
+                 std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                 std::string(static_cast<std::size_t>(kWidth - filled), '.').c_str(),
+                 static_cast<int>(std::lround(fraction * 100.0)), label.c_str());
+    std::fflush(stderr);
+    drawn_ = true;
+  }
+  void finish() {
+    if (drawn_) {
+      std::fputc('\n', stderr);
+      drawn_ = false;
+    }
+  }
+
+ private:
+  bool enabled_;
+  bool drawn_{false};
+};
+
+nlohmann::json optional_number(const std::optional<double>& value) {
+  return value ? nlohmann::json(*value) : nlohmann::json(nullptr);
+}
+
+nlohmann::json to_json(const extract::ExtractionResult& result, const ExtractArgs& args) {
+  nlohmann::json out;
+  out["pattern"] = args.pattern;
+  out["output"] = args.output;
+  out["recordings"] = args.recordings;
+  out["samples"] = result.samples;
+  out["profile"] = result.profile.name;
+  nlohmann::json planes = nlohmann::json::array();
+  for (const extract::PlaneResult& plane : result.planes) {
+    planes.push_back({{"name", plane.name},
+                      {"selection_m", plane.selection_m},
+                      {"source", std::string(extract::to_string(plane.source))},
+                      {"engagements", plane.engagements}});
+  }
+  out["planes"] = planes;
+  nlohmann::json gears = nlohmann::json::array();
+  for (const extract::GearResult& gear : result.gears) {
+    nlohmann::json repetitions = nlohmann::json::array();
+    for (const extract::RepetitionResult& rep : gear.repetitions) {
+      nlohmann::json item{{"recording", rep.recording},
+                          {"repetition", rep.repetition},
+                          {"start_s", rep.start_s},
+                          {"end_s", rep.end_s},
+                          {"used", rep.used},
+                          {"dynamic", rep.dynamic},
+                          {"selection_m", rep.selection_m},
+                          {"deepest_m", rep.deepest_m},
+                          {"engaged_m", optional_number(rep.engaged_m)}};
+      nlohmann::json phases = nlohmann::json::array();
+      for (const extract::PhaseSpan& span : rep.phases) {
+        phases.push_back(std::string(extract::to_string(span.phase)));
+      }
+      item["phases"] = phases;
+      if (rep.sync) {
+        item["sync"] = {{"start_s", rep.sync->start_s},
+                        {"end_s", rep.sync->end_s},
+                        {"position_m", rep.sync->position_m},
+                        {"peak_n", rep.sync->peak_n},
+                        {"impulse_n_s", rep.sync->impulse_n_s}};
+      } else {
+        item["sync"] = nullptr;
+      }
+      repetitions.push_back(item);
+    }
+    gears.push_back({{"name", gear.name},
+                     {"plane", gear.plane},
+                     {"direction", gear.direction},
+                     {"from_pattern", gear.from_pattern},
+                     {"repetitions", gear.repetitions.size()},
+                     {"used_repetitions", gear.used_repetitions},
+                     {"engaged_m", gear.engaged_m},
+                     {"dynamic_repetitions", gear.dynamic_repetitions},
+                     {"sync_peak_n", optional_number(gear.sync_peak_n)},
+                     {"sync_impulse_n_s", optional_number(gear.sync_impulse_n_s)},
+                     {"push_knots", gear.push_knots},
+                     {"pull_knots", gear.pull_knots},
+                     {"repetition_details", repetitions}});
+  }
+  out["gears"] = gears;
+  out["crossgate"] = {{"measured", result.crossgate_measured},
+                      {"samples", result.crossgate_samples},
+                      {"knots", result.crossgate_knots},
+                      {"reverse_knots", result.reverse_knots}};
+  out["warnings"] = result.warnings;
+  return out;
+}
+
+void print_summary(const extract::ExtractionResult& result, const ExtractArgs& args) {
+  fmt::print("{}: {} recording(s), {} samples, pattern {} -> {}\n\n", result.profile.name,
+             args.recordings.size(), result.samples, args.pattern, args.output);
+  fmt::print("  {:<6} {:>10}  {:<12} {:>11}\n", "plane", "selection", "from", "engagements");
+  for (const extract::PlaneResult& plane : result.planes) {
+    fmt::print("  {:<6} {:>+7.2f} mm  {:<12} {:>11}\n", plane.name, plane.selection_m * 1e3,
+               extract::to_string(plane.source), plane.engagements);
+  }
+  fmt::print("\n  {:<4} {:<6} {:>3} {:>5} {:>9} {:>8} {:>10} {:>12} {:>10}\n", "gear", "plane",
+             "dir", "reps", "engaged", "dynamic", "sync peak", "sync impulse", "knots");
+  fmt::print("  {:<4} {:<6} {:>3} {:>5} {:>9} {:>8} {:>10} {:>12} {:>10}\n", "", "", "", "used",
+             "[mm]", "reps", "[N]", "[N s]", "push/pull");
+  for (const extract::GearResult& gear : result.gears) {
+    const std::string reps =
+        gear.from_pattern ? "-"
+                          : fmt::format("{}/{}", gear.used_repetitions, gear.repetitions.size());
+    fmt::print("  {:<4} {:<6} {:>3} {:>5} {:>9.2f} {:>8} {:>10} {:>12} {:>10}{}\n", gear.name,
+               gear.plane, gear.direction > 0 ? "+" : "-", reps, gear.engaged_m * 1e3,
+               gear.dynamic_repetitions,
+               gear.sync_peak_n ? fmt::format("{:.1f}", *gear.sync_peak_n) : "-",
+               gear.sync_impulse_n_s ? fmt::format("{:.3f}", *gear.sync_impulse_n_s) : "-",
+               fmt::format("{}/{}", gear.push_knots, gear.pull_knots),
+               gear.from_pattern ? "  (pattern: no data)" : "");
+  }
+  if (result.crossgate_measured) {
+    fmt::print("\n  selection: crossgate fitted to {} samples, {} knots", result.crossgate_samples,
+               result.crossgate_knots);
+  } else {
+    fmt::print("\n  selection: the pattern's curves (no crossgate registrations), {} knots",
+               result.crossgate_knots);
+  }
+  if (result.reverse_knots > 0) {
+    fmt::print(", reverse crossing {} knots", result.reverse_knots);
+  }
+  fmt::print("\n");
+}
+
+}  // namespace
+
+void add_extract_command(CLI::App& parent, Action& action) {
+  auto args = std::make_shared<ExtractArgs>();
+  CLI::App* cmd = parent.add_subcommand(
+      "extract",
+      "Extract a complete gearbox profile from recordings (docs/extraction.md): gates, engaged "
+      "positions, synchronization, fitted branches and selection curves.");
+  cmd->add_option("recordings", args->recordings,
+                  "Recording files (docs/recording-format.md), any number")
+      ->required();
+  cmd->add_option("--pattern", args->pattern,
+                  "Shift pattern: a gearbox name (c635, c514, c510) or profile file; gives the "
+                  "gears and every value the recordings cannot measure")
+      ->required();
+  cmd->add_option("-o,--output", args->output, "Profile file to write (TOML)")->required();
+  cmd->add_flag("--allow-missing", args->allow_missing,
+                "Take the pattern's values for a gear without data (warning) instead of failing");
+  cmd->add_flag("--progress", args->progress,
+                "Show the progress bar on stderr even when it is not a terminal");
+  cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the summary");
+  cmd->callback([args, &action]() {
+    action = [args]() {
+      const gearbox::GearboxProfile pattern = io::load_gearbox_profile(args->pattern);
+      ProgressBar bar(args->progress || isatty(fileno(stderr)) != 0);
+      std::vector<io::Recording> recordings;
+      recordings.reserve(args->recordings.size());
+      for (std::size_t i = 0; i < args->recordings.size(); ++i) {
+        bar.update(0.05 * static_cast<double>(i) / static_cast<double>(args->recordings.size()),
+                   "reading " + args->recordings[i]);
+        recordings.push_back(io::read_recording(args->recordings[i]));
+      }
+      extract::ExtractionOptions options;
+      options.allow_missing_gears = args->allow_missing;
+      const extract::ExtractionResult result = extract::extract_profile(
+          recordings, pattern, options, [&bar](double fraction, std::string_view stage) {
+            bar.update(0.05 + 0.95 * fraction, stage);
+          });
+      bar.update(1.0, "writing " + args->output);
+      bar.finish();
+      io::write_gearbox_profile(args->output, result.profile);
+      for (const std::string& warning : result.warnings) {
+        std::fprintf(stderr, "gearshift: warning: %s\n", warning.c_str());
+      }
+      if (args->json) {
+        std::puts(to_json(result, *args).dump(2).c_str());
+      } else {
+        print_summary(result, *args);
+      }
+      return kExitOk;
+    };
+  });
+}
+
+}  // namespace gearshift::app

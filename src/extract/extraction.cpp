@@ -1,0 +1,892 @@
+// Extraction of a gearbox profile from recordings (thesis 6.2; DOMAIN.md 8;
+// docs/extraction.md). See extraction.hpp for what is measured and what comes
+// from the pattern.
+#include "extract/extraction.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "core/input_error.hpp"
+#include "core/statistics.hpp"
+#include "extract/segmentation.hpp"
+#include "fit/piecewise_linear_fit.hpp"
+#include "gearbox/curve.hpp"
+#include "gearbox/gearbox_profile.hpp"
+#include "io/gearbox_loader.hpp"
+#include "io/gearbox_writer.hpp"
+#include "io/recording.hpp"
+
+namespace gearshift::extract {
+namespace {
+
+using gearbox::Curve;
+using gearbox::GearboxProfile;
+using gearbox::GearProfile;
+
+constexpr std::string_view kReverseGear = "R";
+// A repetition whose engaged hold lies this much short of the gear's median
+// did not engage fully (assumption: repetitions of one gear agree within
+// ~1 mm, DOMAIN.md 3 puts the detent bottom 4 mm before the end stop).
+constexpr double kShortEngagementM = 0.003;
+// Knots closer than this are merged (far below any feature of a profile).
+constexpr double kMinKnotGapM = 1e-6;
+// Width the synchronization plateau gets in a push branch at least
+// (docs/gearbox-format.md: the shipped plateaus are 0.8 mm wide).
+constexpr double kMinPlateauWidthM = 0.0008;
+// The sync window of the state machine reaches this far beyond the plateau
+// (assumption: the shipped window 15-17 mm around a 16-16.8 mm plateau).
+constexpr double kSyncWindowMarginM = 0.001;
+// A gap wider than this in the crossgate registrations leaves a gate's
+// position to its engagements (assumption: 4 bins of 0.25 mm).
+constexpr double kMaxCrossgateGapM = 0.001;
+// Least span of crossgate registrations to fit a selection curve
+// (assumption: half a gate pitch of 20 mm).
+constexpr double kMinCrossgateSpanM = 0.01;
+// A synchronization plateau whose peak stays below this share of the gear's
+// highest is a static engagement's hold at the blocker, not a dynamic
+// synchronization (assumption: dynamic repetitions of one gear vary less
+// than 2:1; the recorder's static holds reach ~1/3 of its sync peaks).
+constexpr double kStaticHoldFraction = 0.5;
+// Bins with fewer samples are left out of a fit.
+constexpr std::size_t kMinSamplesPerBin = 2;
+// The force of a synchronization plateau is fitted over time with at most
+// this many segments, each at least this long (assumption: the plateau is
+// 50-500 ms, DOMAIN.md 3).
+constexpr std::size_t kSyncMaxSegments = 5;
+constexpr double kSyncMinSegmentS = 0.01;
+// ... and at least this share of the plateau, so the end value of no segment
+// rests on a handful of noisy samples.
+constexpr double kSyncMinSegmentFraction = 0.2;
+
+std::string mm(double metres) { return fmt::format("{:.1f} mm", metres * 1e3); }
+
+double mean_of(const std::vector<double>& values) {
+  double sum = 0.0;
+  for (const double v : values) {
+    sum += v;
+  }
+  return values.empty() ? 0.0 : sum / static_cast<double>(values.size());
+}
+
+double quantile_of(std::vector<double> values, double q) {
+  if (values.empty()) {
+    return 0.0;
+  }
+  std::sort(values.begin(), values.end());
+  const auto index =
+      static_cast<std::size_t>(std::round(q * static_cast<double>(values.size() - 1)));
+  return values[index];
+}
+
+// Piecewise-linear map through (from[i], to[i]) (from ascending), continued
+// beyond the ends with slope 1 (a shift). Identity when empty.
+class AffineMap {
+ public:
+  void add(double from, double to) { points_.emplace_back(from, to); }
+  void finish() { std::sort(points_.begin(), points_.end()); }
+  double operator()(double x) const {
+    if (points_.empty()) {
+      return x;
+    }
+    if (x <= points_.front().first) {
+      return x + points_.front().second - points_.front().first;
+    }
+    if (x >= points_.back().first) {
+      return x + points_.back().second - points_.back().first;
+    }
+    for (std::size_t i = 1; i < points_.size(); ++i) {
+      if (x <= points_[i].first) {
+        const auto& [x0, y0] = points_[i - 1];
+        const auto& [x1, y1] = points_[i];
+        return y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+      }
+    }
+    return x;
+  }
+
+ private:
+  std::vector<std::pair<double, double>> points_;
+};
+
+struct Knots {
+  std::vector<double> x;
+  std::vector<double> y;
+};
+
+// Samples averaged in bins of `width` along x; bins with too few samples are
+// dropped. Returns (mean x, mean y) per bin, ascending.
+Knots bin_average(const std::vector<double>& x, const std::vector<double>& y, double width) {
+  std::map<long long, std::pair<std::pair<double, double>, std::size_t>> bins;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const auto key = static_cast<long long>(std::floor(x[i] / width));
+    auto& bin = bins[key];
+    bin.first.first += x[i];
+    bin.first.second += y[i];
+    ++bin.second;
+  }
+  Knots out;
+  for (const auto& [key, bin] : bins) {
+    if (bin.second >= kMinSamplesPerBin) {
+      out.x.push_back(bin.first.first / static_cast<double>(bin.second));
+      out.y.push_back(bin.first.second / static_cast<double>(bin.second));
+    }
+  }
+  return out;
+}
+
+// The best free-knot fit (fit::fit_piecewise_linear) of binned data.
+Knots fit_knots(const Knots& binned, double min_segment, std::size_t max_segments,
+                std::size_t max_candidates) {
+  fit::FitOptions options;
+  options.min_segments = 1;
+  options.max_segments = max_segments;
+  options.max_candidates = max_candidates;
+  options.min_segment_length = min_segment;
+  const fit::FitResult result = fit::fit_piecewise_linear(binned.x, binned.y, options);
+  const fit::PiecewiseLinearFit& best = result.best();
+  return {best.knots_x, best.knots_y};
+}
+
+double interpolate(const Knots& knots, double x) {
+  if (knots.x.empty()) {
+    return 0.0;
+  }
+  if (x <= knots.x.front()) {
+    return knots.y.front();
+  }
+  if (x >= knots.x.back()) {
+    return knots.y.back();
+  }
+  const auto upper = std::upper_bound(knots.x.begin(), knots.x.end(), x);
+  const auto i = static_cast<std::size_t>(upper - knots.x.begin());
+  const double t = (x - knots.x[i - 1]) / (knots.x[i] - knots.x[i - 1]);
+  return knots.y[i - 1] + t * (knots.y[i] - knots.y[i - 1]);
+}
+
+// Sorted, strictly increasing knots (near-duplicates merged, keeping the first).
+Knots clean_knots(std::vector<std::pair<double, double>> points) {
+  std::sort(points.begin(), points.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  Knots out;
+  for (const auto& [x, y] : points) {
+    if (!out.x.empty() && x - out.x.back() < kMinKnotGapM) {
+      continue;
+    }
+    out.x.push_back(x);
+    out.y.push_back(y);
+  }
+  return out;
+}
+
+// `measured` knots where the data reaches ([lo, hi]), the `fallback` knots
+// (already mapped to the measured coordinates) outside it, and knots at
+// `from` and `to` so the result covers [from, to].
+Knots extend_with(const Knots& measured, const Knots& fallback, double from, double to,
+                  double gap) {
+  std::vector<std::pair<double, double>> points;
+  const double lo = measured.x.empty() ? to : measured.x.front();
+  const double hi = measured.x.empty() ? from : measured.x.back();
+  for (std::size_t i = 0; i < measured.x.size(); ++i) {
+    points.emplace_back(measured.x[i], measured.y[i]);
+  }
+  for (std::size_t i = 0; i < fallback.x.size(); ++i) {
+    if (measured.x.empty() || fallback.x[i] < lo - gap || fallback.x[i] > hi + gap) {
+      points.emplace_back(fallback.x[i], fallback.y[i]);
+    }
+  }
+  Knots knots = clean_knots(std::move(points));
+  if (knots.x.empty()) {
+    knots.x = {from, to};
+    knots.y = {0.0, 0.0};
+  }
+  if (knots.x.front() > from) {
+    knots.x.insert(knots.x.begin(), from);
+    knots.y.insert(knots.y.begin(), knots.y.front());
+  }
+  if (knots.x.back() < to) {
+    knots.x.push_back(to);
+    knots.y.push_back(knots.y.back());
+  }
+  return knots;
+}
+
+// Replaces the knots on [lo - margin, hi + margin] by a flat plateau at
+// `force_n` over [lo, hi], keeping the curve continuous at the margins.
+Knots overlay_plateau(const Knots& knots, double lo, double hi, double force_n, double margin) {
+  std::vector<std::pair<double, double>> points;
+  for (std::size_t i = 0; i < knots.x.size(); ++i) {
+    if (knots.x[i] < lo - margin || knots.x[i] > hi + margin) {
+      points.emplace_back(knots.x[i], knots.y[i]);
+    }
+  }
+  points.emplace_back(lo - margin, interpolate(knots, lo - margin));
+  points.emplace_back(lo, force_n);
+  points.emplace_back(hi, force_n);
+  points.emplace_back(hi + margin, interpolate(knots, hi + margin));
+  return clean_knots(std::move(points));
+}
+
+Knots knots_of(const Curve& curve) { return {curve.x(), curve.y()}; }
+
+// One excursion of one recording attributed to a gear.
+struct Attributed {
+  std::size_t recording{0};
+  const Excursion* excursion{nullptr};
+  std::size_t result_index{0};  // into GearResult::repetitions
+  bool use_push{true};
+  bool use_pull{true};
+};
+
+struct GearWork {
+  std::vector<Attributed> excursions;
+};
+
+// Force along s and its velocity-corrected value at sample i.
+struct BranchSamples {
+  std::vector<double> s;
+  std::vector<double> force;
+};
+
+SyncMeasurement measure_sync(const io::Recording& rec, const Plateau& plateau, int direction) {
+  SyncMeasurement sync;
+  sync.start_s = plateau.start_s;
+  sync.end_s = plateau.end_s;
+  sync.position_m = plateau.position_m;
+  std::vector<double> t;
+  std::vector<double> f;
+  for (std::size_t i = plateau.begin; i < plateau.end; ++i) {
+    t.push_back(rec.time_s[i] - plateau.start_s);
+    f.push_back(direction * rec.force_engagement_n[i]);
+  }
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    sync.impulse_n_s += 0.5 * (f[i] + f[i - 1]) * (t[i] - t[i - 1]);
+  }
+  // The blocking starts and ends between samples, on average half a sample
+  // period outside the first and last samples on the plateau.
+  const auto period = [&rec](std::size_t i, std::size_t j) {
+    return std::abs(rec.time_s[j] - rec.time_s[i]);
+  };
+  if (plateau.begin > 0) {
+    sync.impulse_n_s += 0.5 * period(plateau.begin - 1, plateau.begin) * f.front();
+  }
+  if (plateau.end < rec.size()) {
+    sync.impulse_n_s += 0.5 * period(plateau.end - 1, plateau.end) * f.back();
+  }
+  // The peak of the noisy force would be biased upward by ~2-3 sigma; the
+  // free-knot fit over time averages the noise out while keeping the ramp.
+  fit::FitOptions options;
+  options.max_segments = kSyncMaxSegments;
+  options.min_segment_length =
+      std::max(kSyncMinSegmentS, kSyncMinSegmentFraction * (t.back() - t.front()));
+  const fit::FitResult result = fit::fit_piecewise_linear(t, f, options);
+  const fit::PiecewiseLinearFit& best = result.best();
+  sync.peak_n = *std::max_element(best.knots_y.begin(), best.knots_y.end());
+  return sync;
+}
+
+// Centre of symmetry of the quasi-static crossgate curve `lane` within
+// `search` of `guess`: a crossgate detent is odd about its plane and the bias
+// spring is linear across it, so about the plane the curve's even part,
+// (F(c + u) + F(c - u)) / 2 for u in [0, window], is constant. Returns the c
+// that makes it most nearly so, or nothing if the data do not cover
+// [guess - search - window, guess + search + window] without gaps.
+std::optional<double> detent_centre(const Knots& lane, double guess, double search, double window) {
+  if (lane.x.size() < 4 || !(search > 0.0) || !(window > 0.0)) {
+    return std::nullopt;
+  }
+  // Candidates whose window the data cover; the best must lie inside them
+  // (not at a border, where the true centre may lie beyond).
+  const double lowest = std::max(guess - search, lane.x.front() + window);
+  const double highest = std::min(guess + search, lane.x.back() - window);
+  if (!(highest - lowest > 0.25 * search)) {
+    return std::nullopt;
+  }
+  const double from = lowest - window;
+  const double to = highest + window;
+  for (std::size_t i = 1; i < lane.x.size(); ++i) {
+    if (lane.x[i] > from && lane.x[i - 1] < to && lane.x[i] - lane.x[i - 1] > kMaxCrossgateGapM) {
+      return std::nullopt;
+    }
+  }
+  const auto cost = [&](double c) {
+    constexpr int kSteps = 60;
+    double sum = 0.0;
+    double sum2 = 0.0;
+    for (int k = 0; k <= kSteps; ++k) {
+      const double u = window * k / kSteps;
+      const double even = 0.5 * (interpolate(lane, c + u) + interpolate(lane, c - u));
+      sum += even;
+      sum2 += even * even;
+    }
+    const double n = kSteps + 1;
+    return sum2 / n - (sum / n) * (sum / n);
+  };
+  constexpr int kCandidates = 200;
+  const double step = (highest - lowest) / kCandidates;
+  int best = 0;
+  double best_cost = std::numeric_limits<double>::infinity();
+  std::vector<double> costs(kCandidates + 1);
+  for (int k = 0; k <= kCandidates; ++k) {
+    costs[static_cast<std::size_t>(k)] = cost(lowest + step * k);
+    if (costs[static_cast<std::size_t>(k)] < best_cost) {
+      best_cost = costs[static_cast<std::size_t>(k)];
+      best = k;
+    }
+  }
+  if (best == 0 || best == kCandidates) {
+    return std::nullopt;
+  }
+  // Parabola through the best candidate and its neighbours.
+  double centre = lowest + step * best;
+  const double left = costs[static_cast<std::size_t>(best - 1)];
+  const double right = costs[static_cast<std::size_t>(best + 1)];
+  const double curvature = left - 2.0 * best_cost + right;
+  if (curvature > 0.0) {
+    centre += 0.5 * step * (left - right) / curvature;
+  }
+  return centre;
+}
+
+std::size_t nearest_plane(const GearboxProfile& pattern, double selection_m) {
+  std::size_t best = 0;
+  for (std::size_t p = 1; p < pattern.planes.size(); ++p) {
+    if (std::abs(pattern.planes[p].selection_m - selection_m) <
+        std::abs(pattern.planes[best].selection_m - selection_m)) {
+      best = p;
+    }
+  }
+  return best;
+}
+
+// The pattern's operator force along +selection over the whole lane
+// (crossgate on its side of the reverse boundary, reverse beyond).
+Knots pattern_selection_knots(const GearboxProfile& pattern) {
+  const gearbox::SelectionProfiles& sel = pattern.selection;
+  if (pattern.find_gear(kReverseGear) == nullptr || sel.reverse.empty()) {
+    return knots_of(sel.crossgate);
+  }
+  std::vector<std::pair<double, double>> points;
+  const auto beyond = [&sel](double x) {
+    return (x - sel.reverse_boundary_m) * sel.reverse_side > 0.0;
+  };
+  for (std::size_t i = 0; i < sel.crossgate.x().size(); ++i) {
+    if (!beyond(sel.crossgate.x()[i])) {
+      points.emplace_back(sel.crossgate.x()[i], sel.crossgate.y()[i]);
+    }
+  }
+  for (std::size_t i = 0; i < sel.reverse.x().size(); ++i) {
+    if (beyond(sel.reverse.x()[i])) {
+      points.emplace_back(sel.reverse.x()[i], sel.reverse.y()[i]);
+    }
+  }
+  points.emplace_back(sel.reverse_boundary_m, sel.crossgate(sel.reverse_boundary_m));
+  return clean_knots(std::move(points));
+}
+
+Curve make_curve(const Knots& knots, const GearboxProfile& pattern, const std::string& key) {
+  return Curve(knots.x, knots.y, pattern.interpolation, key);
+}
+
+}  // namespace
+
+std::string_view to_string(PlaneSource source) noexcept {
+  switch (source) {
+    case PlaneSource::Crossgate:
+      return "crossgate";
+    case PlaneSource::Engagements:
+      return "engagements";
+    case PlaneSource::Pattern:
+      return "pattern";
+  }
+  return "?";
+}
+
+ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
+                                 const GearboxProfile& pattern, const ExtractionOptions& options,
+                                 const ProgressCallback& progress) {
+  if (recordings.empty()) {
+    throw InputError("extract", "no recordings (expected at least one recording file)");
+  }
+  const auto report = [&progress](double fraction, std::string_view stage) {
+    if (progress) {
+      progress(fraction, stage);
+    }
+  };
+  SegmentationOptions seg_options = options.segmentation;
+  if (options.lane_from_pattern) {
+    seg_options.lane_half_width_m = pattern.grid.neutral_lane_half_width_m;
+  }
+
+  ExtractionResult result;
+  result.gears.resize(pattern.gears.size());
+  for (std::size_t g = 0; g < pattern.gears.size(); ++g) {
+    result.gears[g].name = pattern.gears[g].name;
+    result.gears[g].plane = pattern.planes[pattern.gears[g].plane].name;
+    result.gears[g].direction = pattern.gears[g].direction;
+  }
+  std::vector<GearWork> work(pattern.gears.size());
+  std::vector<Segmentation> segmentations;
+  segmentations.reserve(recordings.size());
+  std::vector<std::vector<double>> plane_selections(pattern.planes.size());
+
+  // Segmentation and attribution of every excursion to a gear.
+  const double segment_share = 0.4;
+  for (std::size_t r = 0; r < recordings.size(); ++r) {
+    const io::Recording& rec = recordings[r];
+    report(segment_share * static_cast<double>(r) / static_cast<double>(recordings.size()),
+           "segmenting " + rec.origin);
+    segmentations.push_back(segment_recording(rec, seg_options));
+    result.samples += rec.size();
+    std::vector<std::size_t> repetition_count(pattern.gears.size(), 0);
+    for (const Excursion& x : segmentations.back().excursions) {
+      const std::size_t plane = nearest_plane(pattern, x.selection_m);
+      const GearProfile* gear = pattern.gear_in(plane, x.direction);
+      const double t0 = rec.time_s[x.begin];
+      const double t1 = rec.time_s[x.end - 1];
+      if (gear == nullptr) {
+        result.warnings.push_back(fmt::format(
+            "{}: excursion at t = {:.2f}-{:.2f} s in plane \"{}\" toward {}engagement: the "
+            "pattern has no gear there; left out",
+            rec.origin, t0, t1, pattern.planes[plane].name, x.direction > 0 ? "+" : "-"));
+        continue;
+      }
+      plane_selections[plane].push_back(x.selection_m);
+      const auto g = static_cast<std::size_t>(gear - pattern.gears.data());
+      RepetitionResult rep;
+      rep.recording = rec.origin;
+      rep.repetition = ++repetition_count[g];
+      rep.start_s = t0;
+      rep.end_s = t1;
+      rep.selection_m = x.selection_m;
+      rep.deepest_m = x.deepest_m;
+      rep.phases = x.phases;
+      if (x.engaged) {
+        rep.engaged_m = x.engaged->position_m;
+      }
+      Attributed attributed{r, &x, result.gears[g].repetitions.size(), true, true};
+      const std::string who = fmt::format("{}: gear {}, repetition {} (t = {:.2f}-{:.2f} s)",
+                                          rec.origin, gear->name, rep.repetition, t0, t1);
+      if (!x.starts_at_rest) {
+        result.warnings.push_back(who +
+                                  ": starts inside the engagement (no neutral phase); "
+                                  "left out");
+        rep.used = false;
+      } else if (!x.engaged) {
+        result.warnings.push_back(
+            fmt::format("{}: never reaches the engaged position (no engaged hold; deepest {}); "
+                        "left out",
+                        who, mm(x.deepest_m)));
+        rep.used = false;
+      } else if (!x.ends_at_rest) {
+        result.warnings.push_back(who +
+                                  ": never returns to neutral (no return phase); its "
+                                  "pull branch is left out");
+        attributed.use_pull = false;
+      }
+      result.gears[g].repetitions.push_back(rep);
+      if (rep.used) {
+        work[g].excursions.push_back(attributed);
+      }
+    }
+  }
+
+  // Repetitions that hold well short of the others did not engage.
+  for (std::size_t g = 0; g < pattern.gears.size(); ++g) {
+    GearResult& gear = result.gears[g];
+    std::vector<double> engaged;
+    for (const Attributed& a : work[g].excursions) {
+      engaged.push_back(a.excursion->engaged->position_m);
+    }
+    const double median_engaged_m = median(engaged);
+    std::vector<Attributed> kept;
+    for (const Attributed& a : work[g].excursions) {
+      RepetitionResult& rep = gear.repetitions[a.result_index];
+      if (a.excursion->engaged->position_m < median_engaged_m - kShortEngagementM) {
+        result.warnings.push_back(fmt::format(
+            "{}: gear {}, repetition {} (t = {:.2f}-{:.2f} s): never reaches the engaged "
+            "position (holds at {}, the gear's other repetitions at {}); left out",
+            rep.recording, gear.name, rep.repetition, rep.start_s, rep.end_s,
+            mm(a.excursion->engaged->position_m), mm(median_engaged_m)));
+        rep.used = false;
+      } else {
+        kept.push_back(a);
+      }
+    }
+    work[g].excursions = std::move(kept);
+    gear.used_repetitions = work[g].excursions.size();
+    if (gear.used_repetitions == 0) {
+      const std::string what = fmt::format(
+          "gear {} (plane \"{}\", {}engagement) of pattern {} has no complete repetition in "
+          "the recordings",
+          gear.name, gear.plane, gear.direction > 0 ? "+" : "-", pattern.name);
+      if (!options.allow_missing_gears) {
+        throw InputError("extract",
+                         what +
+                             " (expected every gear of the pattern; --allow-missing takes the "
+                             "pattern's values for it)");
+      }
+      result.warnings.push_back(what + "; its values are the pattern's");
+      gear.from_pattern = true;
+    }
+  }
+
+  // Crossgate registrations: lane samples moving slowly along selection,
+  // less the damping the renderer adds back.
+  std::vector<double> lane_x;
+  std::vector<double> lane_f;
+  std::vector<double> lane_v;
+  for (std::size_t r = 0; r < recordings.size(); ++r) {
+    const io::Recording& rec = recordings[r];
+    const Segmentation& seg = segmentations[r];
+    for (const std::size_t i : seg.crossgate_samples) {
+      const double v = seg.selection_velocity_m_s[i];
+      if (std::abs(v) > options.crossgate_max_speed_m_s) {
+        continue;
+      }
+      lane_x.push_back(rec.selection_m[i]);
+      lane_f.push_back(rec.force_selection_n[i] - pattern.selection.damping_n_s_per_m * v);
+      lane_v.push_back(v);
+    }
+  }
+  result.crossgate_samples = lane_x.size();
+
+  // Each sweep direction carries friction and damping of opposite sign; the
+  // mean of the two directions per bin is the quasi-static curve.
+  Knots lane_binned;
+  {
+    std::vector<double> x_up;
+    std::vector<double> f_up;
+    std::vector<double> x_down;
+    std::vector<double> f_down;
+    for (std::size_t i = 0; i < lane_x.size(); ++i) {
+      (lane_v[i] > 0.0 ? x_up : x_down).push_back(lane_x[i]);
+      (lane_v[i] > 0.0 ? f_up : f_down).push_back(lane_f[i]);
+    }
+    const Knots up = bin_average(x_up, f_up, options.selection_bin_m);
+    const Knots down = bin_average(x_down, f_down, options.selection_bin_m);
+    std::map<long long, std::vector<std::pair<double, double>>> bins;
+    const auto key_of = [&options](double x) {
+      return static_cast<long long>(std::floor(x / options.selection_bin_m));
+    };
+    for (std::size_t i = 0; i < up.x.size(); ++i) {
+      bins[key_of(up.x[i])].emplace_back(up.x[i], up.y[i]);
+    }
+    for (std::size_t i = 0; i < down.x.size(); ++i) {
+      bins[key_of(down.x[i])].emplace_back(down.x[i], down.y[i]);
+    }
+    for (const auto& [key, entries] : bins) {
+      double x = 0.0;
+      double f = 0.0;
+      for (const auto& [ex, ef] : entries) {
+        x += ex;
+        f += ef;
+      }
+      lane_binned.x.push_back(x / static_cast<double>(entries.size()));
+      lane_binned.y.push_back(f / static_cast<double>(entries.size()));
+    }
+  }
+
+  // Gate positions: where the crossgate curve is centrally symmetric near
+  // the gate (its detent is odd about the plane), else the mean selection in
+  // the gate over the plane's engagements.
+  AffineMap selection_map;
+  result.planes.resize(pattern.planes.size());
+  for (std::size_t p = 0; p < pattern.planes.size(); ++p) {
+    PlaneResult& plane = result.planes[p];
+    plane.name = pattern.planes[p].name;
+    plane.engagements = plane_selections[p].size();
+    if (!plane_selections[p].empty()) {
+      plane.selection_m = mean_of(plane_selections[p]);
+      plane.source = PlaneSource::Engagements;
+      selection_map.add(pattern.planes[p].selection_m, plane.selection_m);
+    }
+  }
+  selection_map.finish();
+  for (std::size_t p = 0; p < pattern.planes.size(); ++p) {
+    PlaneResult& plane = result.planes[p];
+    const double guess = plane.source == PlaneSource::Engagements
+                             ? plane.selection_m
+                             : selection_map(pattern.planes[p].selection_m);
+    const std::optional<double> centre =
+        detent_centre(lane_binned, guess, options.gate_search_m, options.detent_window_m);
+    if (centre) {
+      plane.selection_m = *centre;
+      plane.source = PlaneSource::Crossgate;
+    } else if (plane.source == PlaneSource::Pattern) {
+      plane.selection_m = guess;
+    }
+  }
+  selection_map = AffineMap();
+  for (std::size_t p = 0; p < pattern.planes.size(); ++p) {
+    if (result.planes[p].source != PlaneSource::Pattern) {
+      selection_map.add(pattern.planes[p].selection_m, result.planes[p].selection_m);
+    }
+  }
+  selection_map.finish();
+
+  GearboxProfile profile = pattern;
+  profile.origin.clear();
+  profile.name = pattern.name + " (extracted)";
+  profile.description =
+      fmt::format("Extracted by gearshift extract from {} recording(s) with pattern {}",
+                  recordings.size(), pattern.name);
+  profile.notes.clear();
+  for (const io::Recording& rec : recordings) {
+    profile.notes.push_back("recording: " + rec.origin);
+  }
+  profile.notes.push_back(
+      "measured: plane positions, engaged positions, push/pull branches, selection curves, "
+      "synchronization plateau (see docs/extraction.md)");
+  profile.notes.push_back(
+      "from the pattern " + pattern.name +
+      ": grid (lane, gate widths, walls, hysteresis), end-stop stiffness and damping, damping, "
+      "backlash, and every value the recordings do not reach");
+  for (std::size_t p = 0; p < pattern.planes.size(); ++p) {
+    profile.planes[p].selection_m = result.planes[p].selection_m;
+  }
+
+  // Per gear: engaged position, synchronization, branches.
+  const double fit_share = 0.5;
+  for (std::size_t g = 0; g < pattern.gears.size(); ++g) {
+    const GearProfile& base = pattern.gears[g];
+    GearResult& gear = result.gears[g];
+    GearProfile& out = profile.gears[g];
+    report(segment_share +
+               fit_share * static_cast<double>(g) / static_cast<double>(pattern.gears.size()),
+           "fitting gear " + base.name);
+    if (gear.from_pattern) {
+      gear.engaged_m = base.engaged_m;
+      gear.push_knots = base.push.x().size();
+      gear.pull_knots = base.pull.x().size();
+      continue;
+    }
+    std::vector<double> engaged;
+    std::vector<double> peaks;
+    std::vector<double> impulses;
+    std::vector<double> plateau_lo;
+    std::vector<double> plateau_hi;
+    BranchSamples push;
+    BranchSamples pull;
+    // Synchronization plateaus; a static engagement can hold at the blocker
+    // too (the ring indexes only under some force), far below the gear's
+    // dynamic synchronization: such a hold is kept in the push branch.
+    double highest_peak = 0.0;
+    for (const Attributed& a : work[g].excursions) {
+      RepetitionResult& rep = gear.repetitions[a.result_index];
+      if (a.excursion->sync) {
+        rep.sync =
+            measure_sync(recordings[a.recording], *a.excursion->sync, a.excursion->direction);
+        highest_peak = std::max(highest_peak, rep.sync->peak_n);
+      }
+    }
+    for (const Attributed& a : work[g].excursions) {
+      RepetitionResult& rep = gear.repetitions[a.result_index];
+      rep.dynamic = rep.sync && rep.sync->peak_n >= kStaticHoldFraction * highest_peak;
+    }
+    for (const Attributed& a : work[g].excursions) {
+      const io::Recording& rec = recordings[a.recording];
+      const Segmentation& seg = segmentations[a.recording];
+      const Excursion& x = *a.excursion;
+      const double d = x.direction;
+      engaged.push_back(x.engaged->position_m);
+      const RepetitionResult& rep = gear.repetitions[a.result_index];
+      const bool dynamic = rep.dynamic;
+      if (dynamic) {
+        peaks.push_back(rep.sync->peak_n);
+        impulses.push_back(rep.sync->impulse_n_s);
+        std::vector<double> s_on_plateau;
+        for (std::size_t i = x.sync->begin; i < x.sync->end; ++i) {
+          s_on_plateau.push_back(d * rec.engagement_m[i]);
+        }
+        plateau_lo.push_back(quantile_of(s_on_plateau, 0.05));
+        plateau_hi.push_back(quantile_of(s_on_plateau, 0.95));
+      }
+      // Force along s less the damping the renderer adds back (renderer:
+      // F = profile(s) + damping * v), so rendering reproduces the recording.
+      const auto add = [&](BranchSamples& branch, std::size_t i) {
+        const double v = d * seg.engagement_velocity_m_s[i];
+        branch.s.push_back(d * rec.engagement_m[i]);
+        branch.force.push_back(d * rec.force_engagement_n[i] - base.damping_n_s_per_m * v);
+      };
+      // A branch holds the samples moving its way: a bounce back toward the
+      // gear on the way out (or the reverse) is neither push nor pull.
+      const double still = seg_options.plateau_speed_m_per_s;
+      for (std::size_t i = x.begin; i < x.push_end; ++i) {
+        if (dynamic && i >= x.sync->begin && i < x.sync->end) {
+          continue;  // the plateau is overlaid below from its peak
+        }
+        if (d * seg.engagement_velocity_m_s[i] > -still) {
+          add(push, i);
+        }
+      }
+      if (a.use_pull) {
+        for (std::size_t i = x.pull_begin; i < x.end; ++i) {
+          if (d * seg.engagement_velocity_m_s[i] < still) {
+            add(pull, i);
+          }
+        }
+      }
+    }
+    gear.engaged_m = mean_of(engaged);
+    gear.dynamic_repetitions = peaks.size();
+    if (!peaks.empty()) {
+      gear.sync_peak_n = mean_of(peaks);
+      gear.sync_impulse_n_s = mean_of(impulses);
+    }
+
+    // Coordinates: the pattern's s stretched below its engaged position and
+    // shifted beyond it, so its end-stop knots follow the measured position.
+    const double ratio = gear.engaged_m / base.engaged_m;
+    const auto map_s = [&](double s) {
+      return s <= base.engaged_m ? s * ratio : s - base.engaged_m + gear.engaged_m;
+    };
+    out.engaged_m = gear.engaged_m;
+    out.end_stop_m = map_s(base.end_stop_m);
+    out.engage_threshold_m = std::min(base.engage_threshold_m * ratio, out.engaged_m);
+    out.disengage_threshold_m = std::max(base.disengage_threshold_m * ratio,
+                                         profile.grid.neutral_lane_half_width_m + 0.001);
+    out.sync_start_m = base.sync_start_m * ratio;
+    out.sync_end_m = base.sync_end_m * ratio;
+    std::optional<std::pair<double, double>> plateau;
+    if (!plateau_lo.empty()) {
+      double lo = mean_of(plateau_lo);
+      double hi = mean_of(plateau_hi);
+      if (hi - lo < kMinPlateauWidthM) {
+        const double middle = 0.5 * (lo + hi);
+        lo = middle - 0.5 * kMinPlateauWidthM;
+        hi = middle + 0.5 * kMinPlateauWidthM;
+      }
+      plateau = std::make_pair(lo, hi);
+      const double start = lo - kSyncWindowMarginM;
+      const double end = hi + kSyncWindowMarginM;
+      if (start > 0.0 && end < out.engage_threshold_m) {
+        out.sync_start_m = start;
+        out.sync_end_m = end;
+      }
+    }
+    if (!(out.disengage_threshold_m < out.engage_threshold_m) ||
+        !(out.sync_end_m < out.engage_threshold_m)) {
+      throw InputError("extract",
+                       fmt::format("gear {}: the measured engaged position {} leaves no room for "
+                                   "the pattern's thresholds (expected it near the pattern's {})",
+                                   gear.name, mm(gear.engaged_m), mm(base.engaged_m)));
+    }
+
+    const auto fit_branch = [&](const BranchSamples& samples, const Curve& fallback,
+                                const std::string& key) {
+      Knots mapped = knots_of(fallback);
+      for (double& x : mapped.x) {
+        x = map_s(x);
+      }
+      Knots measured;
+      const Knots binned = bin_average(samples.s, samples.force, options.branch_bin_m);
+      if (binned.x.size() >= 4) {
+        measured = fit_knots(binned, options.branch_min_segment_m, options.branch_max_segments,
+                             options.branch_max_candidates);
+      }
+      Knots knots =
+          extend_with(measured, mapped, 0.0, out.end_stop_m, 0.5 * options.branch_min_segment_m);
+      if (plateau && key == "push" && gear.sync_peak_n) {
+        knots = overlay_plateau(knots, plateau->first, plateau->second, *gear.sync_peak_n,
+                                0.5 * options.branch_min_segment_m);
+      }
+      return make_curve(knots, pattern, fmt::format("gears[{}].{}", g, key));
+    };
+    out.push = fit_branch(push, base.push, "push");
+    out.pull = fit_branch(pull, base.pull, "pull");
+    gear.push_knots = out.push.x().size();
+    gear.pull_knots = out.pull.x().size();
+  }
+
+  // Lane: the pattern's stops mapped to the measured planes, widened to
+  // what the knob reached and to hold every gate.
+  report(segment_share + fit_share, "fitting selection curves");
+  gearbox::VirtualGrid& grid = profile.grid;
+  grid.selection_min_m = selection_map(pattern.grid.selection_min_m);
+  grid.selection_max_m = selection_map(pattern.grid.selection_max_m);
+  if (!lane_x.empty()) {
+    grid.selection_min_m =
+        std::min(grid.selection_min_m, *std::min_element(lane_x.begin(), lane_x.end()));
+    grid.selection_max_m =
+        std::max(grid.selection_max_m, *std::max_element(lane_x.begin(), lane_x.end()));
+  }
+  for (const gearbox::Plane& plane : profile.planes) {
+    grid.selection_min_m =
+        std::min(grid.selection_min_m, plane.selection_m - grid.gate_half_width_m);
+    grid.selection_max_m =
+        std::max(grid.selection_max_m, plane.selection_m + grid.gate_half_width_m);
+  }
+
+  Knots pattern_lane = pattern_selection_knots(pattern);
+  for (double& x : pattern_lane.x) {
+    x = selection_map(x);
+  }
+  Knots measured_lane;
+  if (lane_binned.x.size() >= 4 &&
+      lane_binned.x.back() - lane_binned.x.front() >= kMinCrossgateSpanM) {
+    measured_lane = fit_knots(lane_binned, options.selection_min_segment_m,
+                              options.selection_max_segments, options.selection_max_candidates);
+    result.crossgate_measured = true;
+  } else {
+    result.warnings.push_back(fmt::format(
+        "no crossgate registrations spanning {} or more in the neutral lane: the selection "
+        "curves are the pattern's, moved to the measured planes",
+        mm(kMinCrossgateSpanM)));
+  }
+  const Knots lane = extend_with(measured_lane, pattern_lane, grid.selection_min_m,
+                                 grid.selection_max_m, 0.5 * options.selection_min_segment_m);
+
+  gearbox::SelectionProfiles& selection = profile.selection;
+  const GearProfile* reverse_gear = pattern.find_gear(kReverseGear);
+  if (reverse_gear == nullptr) {
+    selection.crossgate = make_curve(lane, pattern, "selection.crossgate");
+  } else {
+    const int side = pattern.selection.reverse_side;
+    double boundary = selection_map(pattern.selection.reverse_boundary_m);
+    // Keep the boundary out of every gate (loader rule); fall back to the
+    // midpoint between R's plane and its neighbour.
+    const std::size_t r_plane = reverse_gear->plane;
+    const bool clear =
+        std::all_of(profile.planes.begin(), profile.planes.end(), [&](const gearbox::Plane& p) {
+          return std::abs(p.selection_m - boundary) >= grid.gate_half_width_m;
+        });
+    if (!clear) {
+      const std::size_t neighbour = side < 0 ? r_plane + 1 : r_plane - 1;
+      boundary =
+          0.5 * (profile.planes[r_plane].selection_m + profile.planes[neighbour].selection_m);
+    }
+    const double at_boundary = interpolate(lane, boundary);
+    std::vector<std::pair<double, double>> crossgate_points{{boundary, at_boundary}};
+    std::vector<std::pair<double, double>> reverse_points{{boundary, at_boundary}};
+    for (std::size_t i = 0; i < lane.x.size(); ++i) {
+      const bool beyond = (lane.x[i] - boundary) * side > 0.0;
+      (beyond ? reverse_points : crossgate_points).emplace_back(lane.x[i], lane.y[i]);
+    }
+    selection.reverse_boundary_m = boundary;
+    selection.reverse_side = side;
+    selection.crossgate =
+        make_curve(clean_knots(std::move(crossgate_points)), pattern, "selection.crossgate");
+    selection.reverse =
+        make_curve(clean_knots(std::move(reverse_points)), pattern, "selection.reverse");
+    result.reverse_knots = selection.reverse.x().size();
+  }
+  result.crossgate_knots = selection.crossgate.x().size();
+
+  // The profile must load: parse the written form back (same checks as any file).
+  report(0.95, "checking the profile");
+  result.profile =
+      io::parse_gearbox_profile(io::format_gearbox_profile(profile), "extracted profile");
+  report(1.0, "done");
+  return result;
+}
+
+}  // namespace gearshift::extract

@@ -1,0 +1,144 @@
+// Issue 5, acceptance item 3 on the physics recorder (session/recorder.hpp):
+// extraction recovers the known model's gates, engaged positions and
+// synchronization from noisy recordings of every gear of C635 and C514.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "extract/extraction.hpp"
+#include "gearbox/gearbox_profile.hpp"
+#include "io/gearbox_loader.hpp"
+#include "io/gearbox_writer.hpp"
+#include "io/recording.hpp"
+#include "session/recorder.hpp"
+
+namespace gearshift::extract {
+namespace {
+
+// Acceptance bounds of issue 5, item 3.
+constexpr double kGateToleranceM = 0.0005;
+constexpr double kEngagedToleranceM = 0.001;
+constexpr double kSyncRelativeTolerance = 0.03;
+
+std::string source_dir() {
+  const char* dir = std::getenv("GEARSHIFT_SOURCE_DIR");
+  return dir != nullptr ? dir : ".";
+}
+
+// The maneuvers of the shipped recordings (data/recordings/*-{static,dynamic,crossgate}.csv).
+std::vector<session::RecordResult> record_box(const std::string& box) {
+  std::vector<session::RecordResult> results;
+  for (const std::string maneuver : {"static:all", "dynamic:all", "crossgate"}) {
+    session::RecorderOptions options;
+    options.model = source_dir() + "/data/models/" + box + ".toml";
+    options.maneuver = maneuver;
+    options.repetitions = 3;
+    options.rate_hz = 500.0;
+    options.seed = 1;
+    results.push_back(session::record(options));
+    results.back().recording.origin = box + "-" + maneuver;
+  }
+  return results;
+}
+
+void expect_recovers_the_model(const std::string& box) {
+  const std::vector<session::RecordResult> recorded = record_box(box);
+  std::vector<io::Recording> recordings;
+  for (const session::RecordResult& r : recorded) {
+    recordings.push_back(r.recording);
+  }
+  const gearbox::GearboxProfile pattern = io::load_gearbox_profile(box);
+  const ExtractionResult result = extract_profile(recordings, pattern);
+  const session::RecordingTruth& truth = recorded.front().truth;
+
+  for (const session::PlaneTruth& plane : truth.planes) {
+    SCOPED_TRACE(box + " plane " + plane.name);
+    const auto found = std::find_if(result.planes.begin(), result.planes.end(),
+                                    [&](const PlaneResult& p) { return p.name == plane.name; });
+    ASSERT_NE(found, result.planes.end());
+    EXPECT_NE(found->source, PlaneSource::Pattern);
+    EXPECT_NEAR(found->selection_m, plane.selection_m, kGateToleranceM);
+  }
+  ASSERT_EQ(truth.gears.size(), result.gears.size());
+  for (const session::GearTruth& gear_truth : truth.gears) {
+    SCOPED_TRACE(box + " gear " + gear_truth.name);
+    const auto found = std::find_if(result.gears.begin(), result.gears.end(),
+                                    [&](const GearResult& g) { return g.name == gear_truth.name; });
+    ASSERT_NE(found, result.gears.end());
+    const GearResult& gear = *found;
+    EXPECT_GE(gear.used_repetitions, 1u);
+    EXPECT_NEAR(gear.engaged_m, gear_truth.engaged_m, kEngagedToleranceM);
+
+    double peak = 0.0;
+    double impulse = 0.0;
+    std::size_t dynamic = 0;
+    for (const session::EngagementTruth& e : recorded[1].truth.engagements) {
+      if (e.gear == gear.name && e.dynamic && e.synchronized) {
+        peak += e.sync_peak_n;
+        impulse += e.sync_impulse_n_s;
+        ++dynamic;
+      }
+    }
+    ASSERT_GT(dynamic, 0u);
+    peak /= static_cast<double>(dynamic);
+    impulse /= static_cast<double>(dynamic);
+    // Only the dynamic engagements have a synchronization plateau.
+    EXPECT_EQ(gear.dynamic_repetitions, dynamic);
+    ASSERT_TRUE(gear.sync_peak_n.has_value());
+    ASSERT_TRUE(gear.sync_impulse_n_s.has_value());
+    EXPECT_NEAR(*gear.sync_peak_n, peak, kSyncRelativeTolerance * peak);
+    EXPECT_NEAR(*gear.sync_impulse_n_s, impulse, kSyncRelativeTolerance * impulse);
+  }
+  // The profile loads as written.
+  const gearbox::GearboxProfile reloaded =
+      io::parse_gearbox_profile(io::format_gearbox_profile(result.profile), box + ".toml");
+  EXPECT_EQ(reloaded.gears.size(), pattern.gears.size());
+}
+
+TEST(ExtractionOnRecorder, RecoversGatesEngagedPositionsAndSyncOfEveryC635Gear) {
+  expect_recovers_the_model("c635");
+}
+
+TEST(ExtractionOnRecorder, RecoversGatesEngagedPositionsAndSyncOfEveryC514Gear) {
+  expect_recovers_the_model("c514");
+}
+
+// The shipped recordings extract to a complete profile with every gear
+// measured and synchronization found in the dynamic file only.
+TEST(ExtractionOnRecorder, ShippedRecordingsGiveAProfileWithEveryGearMeasured) {
+  for (const std::string box : {"c635", "c514"}) {
+    SCOPED_TRACE(box);
+    std::vector<io::Recording> recordings;
+    for (const std::string kind : {"static", "dynamic", "crossgate"}) {
+      const std::string path = source_dir() + "/data/recordings/" + box + "-" + kind + ".csv";
+      ASSERT_TRUE(std::filesystem::exists(path)) << path << " is shipped with the recorder";
+      recordings.push_back(io::read_recording(path));
+    }
+    const gearbox::GearboxProfile pattern = io::load_gearbox_profile(box);
+    const ExtractionResult result = extract_profile(recordings, pattern);
+    for (const GearResult& gear : result.gears) {
+      EXPECT_FALSE(gear.from_pattern) << gear.name;
+      // Every repetition reaches its gear, also those that pause on the way
+      // in (the operator braking against the in-gear detent's pull-in).
+      EXPECT_EQ(gear.used_repetitions, gear.repetitions.size()) << gear.name;
+      EXPECT_TRUE(gear.sync_peak_n.has_value()) << gear.name;
+      for (const RepetitionResult& rep : gear.repetitions) {
+        EXPECT_EQ(rep.dynamic, rep.recording.find("dynamic") != std::string::npos)
+            << gear.name << " " << rep.recording << " repetition " << rep.repetition;
+      }
+    }
+    EXPECT_TRUE(result.crossgate_measured);
+    EXPECT_NO_THROW(
+        io::parse_gearbox_profile(io::format_gearbox_profile(result.profile), box + ".toml"));
+  }
+}
+
+}  // namespace
+}  // namespace gearshift::extract
