@@ -14,8 +14,8 @@ struct EmbeddedPreset {
   std::string_view toml;
 };
 
-const std::vector<EmbeddedPreset>& embedded_presets();    // devices
-const std::vector<EmbeddedPreset>& embedded_gearboxes();  // gearbox profiles
+const std::vector<EmbeddedPreset>& embedded_presets();         // devices
+const std::vector<EmbeddedPreset>& embedded_gearboxes();       // gearbox profiles
 const std::vector<EmbeddedPreset>& embedded_gearbox_models();  // physics models (recorder)
 
 }  // namespace gearshift::io
