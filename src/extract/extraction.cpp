@@ -347,8 +347,8 @@ std::optional<double> detent_centre(const Knots& lane, double guess, double sear
   }
   // Parabola through the best candidate and its neighbours.
   double centre = lowest + step * best;
-  const double left = costs[static_cast<std::size_t>(best - 1)];
-  const double right = costs[static_cast<std::size_t>(best + 1)];
+  const double left = costs[static_cast<std::size_t>(best) - 1];
+  const double right = costs[static_cast<std::size_t>(best) + 1];
   const double curvature = left - 2.0 * best_cost + right;
   if (curvature > 0.0) {
     centre += 0.5 * step * (left - right) / curvature;

@@ -1088,6 +1088,7 @@ void refit_from_fewer_segments(const Problem& p, Polisher& polisher, double min_
   knots_original.insert(knots_original.begin() + static_cast<std::ptrdiff_t>(best_segment) + 1,
                         middle);
   std::vector<double> knots;
+  knots.reserve(knots_original.size());
   for (const double value : knots_original) {
     knots.push_back((value - p.x_offset) / p.x_scale);
   }

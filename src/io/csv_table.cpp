@@ -16,13 +16,17 @@ namespace {
 
 std::vector<std::string_view> split_fields(std::string_view line) {
   std::vector<std::string_view> fields = split(line, ',');
-  for (std::string_view& field : fields) field = trim(field);
+  for (std::string_view& field : fields) {
+    field = trim(field);
+  }
   return fields;
 }
 
 std::string quoted(std::string_view s) {
   constexpr std::size_t kMaxShown = 24;
-  if (s.size() > kMaxShown) return fmt::format("'{}...'", s.substr(0, kMaxShown));
+  if (s.size() > kMaxShown) {
+    return fmt::format("'{}...'", s.substr(0, kMaxShown));
+  }
   return fmt::format("'{}'", s);
 }
 
@@ -30,14 +34,18 @@ std::string quoted(std::string_view s) {
 
 std::optional<std::size_t> CsvTable::find_column(std::string_view name) const noexcept {
   for (std::size_t c = 0; c < header.size(); ++c) {
-    if (header[c] == name) return c;
+    if (header[c] == name) {
+      return c;
+    }
   }
   return std::nullopt;
 }
 
 const std::vector<double>& CsvTable::column(std::string_view name,
                                             const std::string& option) const {
-  if (const auto c = find_column(name)) return columns[*c];
+  if (const auto c = find_column(name)) {
+    return columns[*c];
+  }
   throw InputError(option, fmt::format("{} has no column '{}' (columns: {})", origin, name,
                                        fmt::join(header, ", ")));
 }
@@ -57,16 +65,21 @@ CsvTable parse_numeric_csv(std::string_view text, const std::string& origin) {
     const std::string where = fmt::format("{}:{}", origin, line_number);
     const std::string_view line = trim(raw);
     if (!have_header) {
-      if (line.empty()) continue;
+      if (line.empty()) {
+        continue;
+      }
       if (line.front() == '#') {
         std::string_view comment = line.substr(1);
-        if (!comment.empty() && comment.front() == ' ') comment.remove_prefix(1);
+        if (!comment.empty() && comment.front() == ' ') {
+          comment.remove_prefix(1);
+        }
         table.comments.emplace_back(comment);
         continue;
       }
       for (const std::string_view name : split_fields(line)) {
-        if (name.empty())
+        if (name.empty()) {
           throw InputError(where, "header: expected column names, got an empty one");
+        }
         table.header.emplace_back(name);
       }
       for (std::size_t a = 0; a < table.header.size(); ++a) {
@@ -82,7 +95,9 @@ CsvTable parse_numeric_csv(std::string_view text, const std::string& origin) {
       have_header = true;
       continue;
     }
-    if (line.empty()) continue;
+    if (line.empty()) {
+      continue;
+    }
     if (line.front() == '#') {
       throw InputError(where, "expected a data row, got a comment (comments go before the header)");
     }
@@ -97,7 +112,9 @@ CsvTable parse_numeric_csv(std::string_view text, const std::string& origin) {
       double value = 0.0;
       const char* first = field.data();
       const char* last = field.data() + field.size();
-      if (!field.empty() && *first == '+') ++first;
+      if (!field.empty() && *first == '+') {
+        ++first;
+      }
       const auto [ptr, ec] = std::from_chars(first, last, value);
       if (field.empty() || ec != std::errc{} || ptr != last || !std::isfinite(value)) {
         throw InputError(where, fmt::format("column {}: expected a finite number, got {}",
@@ -107,18 +124,26 @@ CsvTable parse_numeric_csv(std::string_view text, const std::string& origin) {
     }
     table.line_of_row.push_back(line_number);
   }
-  if (!have_header) throw InputError(origin, "expected a header row, got an empty file");
+  if (!have_header) {
+    throw InputError(origin, "expected a header row, got an empty file");
+  }
   return table;
 }
 
 std::string read_text_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "cannot open the file for reading");
+  if (!in) {
+    throw InputError(path, "cannot open the file for reading");
+  }
   std::ostringstream contents;
   contents << in.rdbuf();
-  if (in.bad()) throw InputError(path, "read error");
+  if (in.bad()) {
+    throw InputError(path, "read error");
+  }
   std::string text = std::move(contents).str();
-  if (text.empty()) throw InputError(path, "expected a header row, got an empty file");
+  if (text.empty()) {
+    throw InputError(path, "expected a header row, got an empty file");
+  }
   return text;
 }
 
@@ -129,7 +154,9 @@ CsvTable read_numeric_csv(const std::string& path) {
 void write_file_atomically(const std::string& path, std::string_view text) {
   const std::string partial = path + ".partial";
   std::FILE* file = std::fopen(partial.c_str(), "wb");
-  if (file == nullptr) throw InputError(path, "cannot open the file for writing");
+  if (file == nullptr) {
+    throw InputError(path, "cannot open the file for writing");
+  }
   const bool written = std::fwrite(text.data(), 1, text.size(), file) == text.size();
   const bool closed = std::fclose(file) == 0;
   if (!written || !closed || std::rename(partial.c_str(), path.c_str()) != 0) {

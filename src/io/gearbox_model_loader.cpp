@@ -398,7 +398,9 @@ GearboxModelParams load_gearbox_model(const std::string& name_or_path, const std
     return load_named(name_or_path, embedded_gearbox_models(), kMaxModelBytes, "gearbox model",
                       "gearbox model", parse_gearbox_model);
   } catch (const InputError& error) {
-    if (!error.where().empty()) throw;
+    if (!error.where().empty()) {
+      throw;
+    }
     throw InputError(option, error.what());
   }
 }

@@ -21,7 +21,9 @@ void append_number(std::string& out, double value) {
 
 std::optional<std::string> Recording::meta(std::string_view key) const {
   for (const auto& [k, v] : metadata) {
-    if (k == key) return v;
+    if (k == key) {
+      return v;
+    }
   }
   return std::nullopt;
 }
@@ -41,7 +43,9 @@ void Recording::check() const {
       force_engagement_n.size() != n) {
     throw InputError(origin, "recording columns differ in length");
   }
-  if (n < 2) throw InputError(origin, fmt::format("expected at least 2 samples, got {}", n));
+  if (n < 2) {
+    throw InputError(origin, fmt::format("expected at least 2 samples, got {}", n));
+  }
   for (std::size_t i = 1; i < n; ++i) {
     if (!(time_s[i] > time_s[i - 1])) {
       const std::string where =

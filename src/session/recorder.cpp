@@ -49,8 +49,6 @@ constexpr double kDynamicPushRiseS = 0.06;
 constexpr double kStaticPushN = 20.0;
 constexpr double kStaticPushRiseS = 0.08;
 constexpr double kPushReleaseS = 0.015;
-constexpr double kOtherPushN = 40.0;
-constexpr double kOtherPushRiseS = 0.1;  // the push relaxes once the lever gives way
 // The hand feels the lever blocked when it lags the plan by this much along
 // the stroke while (nearly) not moving.
 constexpr double kBlockedLagM = 0.002;
