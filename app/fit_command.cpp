@@ -15,6 +15,7 @@
 
 #include "commands.hpp"
 #include "core/input_error.hpp"
+#include "core/statistics.hpp"
 #include "fit/monotone_cubic_fit.hpp"
 #include "fit/piecewise_linear_fit.hpp"
 #include "fit/segment_count.hpp"
@@ -80,19 +81,6 @@ void parse_segments(const std::string& text, fit::FitOptions& options) {
   options.max_segments = high;
 }
 
-double rms_deviation(const std::vector<double>& y) {
-  double mean = 0.0;
-  for (const double value : y) {
-    mean += value;
-  }
-  mean /= static_cast<double>(y.size());
-  double scatter = 0.0;
-  for (const double value : y) {
-    scatter += (value - mean) * (value - mean);
-  }
-  return std::sqrt(scatter / static_cast<double>(y.size()));
-}
-
 std::string knot_list(const FitRow& row) {
   std::string text;
   for (std::size_t k = 0; k < row.knots_x.size(); ++k) {
@@ -120,7 +108,7 @@ int run_fit(const FitArgs& args) {
     throw InputError(args.file,
                      fmt::format("{} data row(s): expected at least 2 to fit", x.size()));
   }
-  const double y_scale = rms_deviation(y);
+  const double y_scale = population_deviation(y);
 
   std::vector<FitRow> rows;
   std::size_t chosen = 0;

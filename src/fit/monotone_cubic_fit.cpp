@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "core/input_error.hpp"
+#include "core/statistics.hpp"
 #include "fit/segment_count.hpp"
 
 namespace gearshift::fit {
@@ -191,16 +192,7 @@ MonotoneCubicResult fit_monotone_cubic(const std::vector<double>& x, const std::
     sse.push_back(result.fits.back().sse);
     counts.push_back(result.fits.back().segments);
   }
-  double mean = 0.0;
-  for (const double value : y) {
-    mean += value;
-  }
-  mean /= static_cast<double>(y.size());
-  double scatter = 0.0;
-  for (const double value : y) {
-    scatter += (value - mean) * (value - mean);
-  }
-  const double y_scale = std::sqrt(scatter / static_cast<double>(y.size()));
+  const double y_scale = population_deviation(y);
   result.chosen = choose_segment_count(sse, counts, x.size(), result.noise_sigma, y_scale);
   return result;
 }

@@ -42,6 +42,7 @@
 #include <fmt/format.h>
 
 #include "core/input_error.hpp"
+#include "core/statistics.hpp"
 #include "fit/segment_count.hpp"
 
 namespace gearshift::fit {
@@ -275,17 +276,9 @@ Problem prepare(const std::vector<double>& x, const std::vector<double>& y,
   }
   p.x_offset = p.x_original.front();
   p.x_scale = p.x_original.back() - p.x_original.front();
-  double mean = 0.0;
-  for (const double value : p.y_original) {
-    mean += value;
-  }
-  mean /= static_cast<double>(n);
-  double scatter = 0.0;
-  for (const double value : p.y_original) {
-    scatter += (value - mean) * (value - mean);
-  }
-  p.y_offset = mean;
-  p.y_scale = scatter > 0.0 ? std::sqrt(scatter / static_cast<double>(n)) : 1.0;
+  p.y_offset = mean(p.y_original);
+  const double deviation = population_deviation(p.y_original);
+  p.y_scale = deviation > 0.0 ? deviation : 1.0;
   p.x.resize(n);
   p.y.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
