@@ -131,6 +131,7 @@ nlohmann::json to_json(const extract::ExtractionResult& result, const ExtractArg
                      {"dynamic_repetitions", gear.dynamic_repetitions},
                      {"sync_peak_n", optional_number(gear.sync_peak_n)},
                      {"sync_impulse_n_s", optional_number(gear.sync_impulse_n_s)},
+                     {"blocker_stiffness_n_per_m", optional_number(gear.blocker_stiffness_n_per_m)},
                      {"push_knots", gear.push_knots},
                      {"pull_knots", gear.pull_knots},
                      {"repetition_details", repetitions}});
@@ -152,19 +153,23 @@ void print_summary(const extract::ExtractionResult& result, const ExtractArgs& a
     fmt::print("  {:<6} {:>+7.2f} mm  {:<12} {:>11}\n", plane.name, plane.selection_m * 1e3,
                extract::to_string(plane.source), plane.engagements);
   }
-  fmt::print("\n  {:<4} {:<6} {:>3} {:>5} {:>9} {:>8} {:>10} {:>12} {:>10}\n", "gear", "plane",
-             "dir", "reps", "engaged", "dynamic", "sync peak", "sync impulse", "knots");
-  fmt::print("  {:<4} {:<6} {:>3} {:>5} {:>9} {:>8} {:>10} {:>12} {:>10}\n", "", "", "", "used",
-             "[mm]", "reps", "[N]", "[N s]", "push/pull");
+  fmt::print("\n  {:<4} {:<6} {:>3} {:>5} {:>9} {:>8} {:>10} {:>12} {:>8} {:>10}\n", "gear",
+             "plane", "dir", "reps", "engaged", "dynamic", "sync peak", "sync impulse", "blocker",
+             "knots");
+  fmt::print("  {:<4} {:<6} {:>3} {:>5} {:>9} {:>8} {:>10} {:>12} {:>8} {:>10}\n", "", "", "",
+             "used", "[mm]", "reps", "[N]", "[N s]", "[N/mm]", "push/pull");
   for (const extract::GearResult& gear : result.gears) {
     const std::string reps =
         gear.from_pattern ? "-"
                           : fmt::format("{}/{}", gear.used_repetitions, gear.repetitions.size());
-    fmt::print("  {:<4} {:<6} {:>3} {:>5} {:>9.2f} {:>8} {:>10} {:>12} {:>10}{}\n", gear.name,
+    fmt::print("  {:<4} {:<6} {:>3} {:>5} {:>9.2f} {:>8} {:>10} {:>12} {:>8} {:>10}{}\n", gear.name,
                gear.plane, gear.direction > 0 ? "+" : "-", reps, gear.engaged_m * 1e3,
                gear.dynamic_repetitions,
                gear.sync_peak_n ? fmt::format("{:.1f}", *gear.sync_peak_n) : "-",
                gear.sync_impulse_n_s ? fmt::format("{:.3f}", *gear.sync_impulse_n_s) : "-",
+               gear.blocker_stiffness_n_per_m
+                   ? fmt::format("{:.0f}", *gear.blocker_stiffness_n_per_m * 1e-3)
+                   : "-",
                fmt::format("{}/{}", gear.push_knots, gear.pull_knots),
                gear.from_pattern ? "  (pattern: no data)" : "");
   }

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
+#include <utility>
 #include <vector>
 
 namespace gearshift {
@@ -48,6 +50,55 @@ inline double population_deviation(const std::vector<double>& values) {
     scatter += (value - centre) * (value - centre);
   }
   return std::sqrt(scatter / static_cast<double>(values.size()));
+}
+
+// Standard deviation of white measurement noise on y, from second differences
+// (robust: 1.4826 * median absolute deviation / sqrt(6)), so that the kinks
+// of a piecewise-linear signal do not count as noise. 0 for < 3 samples.
+inline double noise_standard_deviation(const std::vector<double>& y) {
+  if (y.size() < 3) {
+    return 0.0;
+  }
+  std::vector<double> second;
+  second.reserve(y.size() - 2);
+  for (std::size_t i = 1; i + 1 < y.size(); ++i) {
+    second.push_back(y[i + 1] - 2.0 * y[i] + y[i - 1]);
+  }
+  const double centre = median(second);
+  for (double& d : second) {
+    d = std::abs(d - centre);
+  }
+  // Var(y[i+1] - 2 y[i] + y[i-1]) = 6 sigma^2 for white noise; 1.4826 * MAD
+  // estimates a Gaussian's standard deviation.
+  return 1.4826 * median(std::move(second)) / std::sqrt(6.0);
+}
+
+// Slope of the straight line y = a + b x through points whose x and y both
+// carry independent noise (Deming regression): minimises the squared
+// residuals in y plus variance_ratio times those in x, where variance_ratio =
+// var(noise on y) / var(noise on x). Ordinary least squares of y on x would
+// bias the slope toward 0 by the noise on x. Returns NaN when the points do
+// not determine a line (fewer than 2, or no covariance).
+inline double deming_slope(const std::vector<double>& x, const std::vector<double>& y,
+                           double variance_ratio) {
+  if (x.size() < 2 || x.size() != y.size()) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  const double mx = mean(x);
+  const double my = mean(y);
+  double sxx = 0.0;
+  double syy = 0.0;
+  double sxy = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxx += (x[i] - mx) * (x[i] - mx);
+    syy += (y[i] - my) * (y[i] - my);
+    sxy += (x[i] - mx) * (y[i] - my);
+  }
+  if (sxy == 0.0) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  const double spread = syy - variance_ratio * sxx;
+  return (spread + std::sqrt(spread * spread + 4.0 * variance_ratio * sxy * sxy)) / (2.0 * sxy);
 }
 
 }  // namespace gearshift

@@ -67,6 +67,20 @@ constexpr double kSyncMinSegmentS = 0.01;
 // rests on a handful of noisy samples.
 constexpr double kSyncMinSegmentFraction = 0.2;
 
+// The blocker's line in a push branch spans at most this much travel; a
+// flatter regression is not a blocker (assumption: 100 N/mm compliance puts
+// a 150 N sync within 1.5 mm, the segmentation's max_sync_travel_m).
+constexpr double kMaxBlockerTravelM = 0.0015;
+// The lower end of the blocker line: this quantile of the hold's force (the
+// ring contact, after the pre-sync ramp).
+constexpr double kBlockerFootQuantile = 0.05;
+// Both branches pass through 0 N at s = 0 (neutral, where a gear's curves
+// meet its plane partner's); the next knot is at least this far out, so the
+// Coulomb step of the linkage's friction at rest becomes a ramp the device
+// can render (assumption: 0.25 mm, 5 x the position noise; a 6 N step over
+// it is 24 N/mm, below the 60 N/mm of the gate walls).
+constexpr double kNeutralRampM = 0.00025;
+
 std::string mm(double metres) { return fmt::format("{:.1f} mm", metres * 1e3); }
 
 double mean_of(const std::vector<double>& values) {
@@ -219,9 +233,11 @@ Knots extend_with(const Knots& measured, const Knots& fallback, double from, dou
   return knots;
 }
 
-// Replaces the knots on [lo - margin, hi + margin] by a flat plateau at
-// `force_n` over [lo, hi], keeping the curve continuous at the margins.
-Knots overlay_plateau(const Knots& knots, double lo, double hi, double force_n, double margin) {
+// Replaces the knots on [lo - margin, hi + margin] by the straight segment
+// (lo, force_lo_n) - (hi, force_hi_n), keeping the curve continuous at the
+// margins.
+Knots overlay_segment(const Knots& knots, double lo, double force_lo_n, double hi,
+                      double force_hi_n, double margin) {
   std::vector<std::pair<double, double>> points;
   for (std::size_t i = 0; i < knots.x.size(); ++i) {
     if (knots.x[i] < lo - margin || knots.x[i] > hi + margin) {
@@ -229,13 +245,57 @@ Knots overlay_plateau(const Knots& knots, double lo, double hi, double force_n, 
     }
   }
   points.emplace_back(lo - margin, interpolate(knots, lo - margin));
-  points.emplace_back(lo, force_n);
-  points.emplace_back(hi, force_n);
+  points.emplace_back(lo, force_lo_n);
+  points.emplace_back(hi, force_hi_n);
   points.emplace_back(hi + margin, interpolate(knots, hi + margin));
   return clean_knots(std::move(points));
 }
 
+// The branch through 0 N at s = 0, its next knot at least `ramp` further out
+// (the value there kept), so that neutral has no force step.
+Knots pin_neutral(const Knots& knots, double ramp) {
+  std::vector<std::pair<double, double>> points{{0.0, 0.0}, {ramp, interpolate(knots, ramp)}};
+  for (std::size_t i = 0; i < knots.x.size(); ++i) {
+    if (knots.x[i] > ramp) {
+      points.emplace_back(knots.x[i], knots.y[i]);
+    }
+  }
+  return clean_knots(std::move(points));
+}
+
+// The blocker's line, force = force_n + stiffness * (s - position_m).
+struct BlockerLine {
+  double position_m{0.0};
+  double force_n{0.0};
+  double stiffness_n_per_m{0.0};
+  double position_at(double force) const {
+    return position_m + (force - force_n) / stiffness_n_per_m;
+  }
+};
+
+// Deming regression of force on s over the holds at the blocker, with the
+// recordings' noise ratio; nothing when the holds do not determine a
+// positive stiffness.
+std::optional<BlockerLine> blocker_line(const std::vector<double>& s, const std::vector<double>& f,
+                                        double force_noise_n, double position_noise_m) {
+  if (s.size() < 10 || !(position_noise_m > 0.0)) {
+    return std::nullopt;
+  }
+  const double ratio = (force_noise_n * force_noise_n) / (position_noise_m * position_noise_m);
+  const double k = deming_slope(s, f, ratio);
+  if (!std::isfinite(k) || !(k > 0.0)) {
+    return std::nullopt;
+  }
+  return BlockerLine{mean(s), mean(f), k};
+}
+
 Knots knots_of(const Curve& curve) { return {curve.x(), curve.y()}; }
+
+// Sensor noise of one recording along engagement (noise_standard_deviation).
+struct RecordingNoise {
+  double force_n{0.0};
+  double position_m{0.0};
+};
 
 // One excursion of one recording attributed to a gear.
 struct Attributed {
@@ -436,6 +496,8 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
   std::vector<GearWork> work(pattern.gears.size());
   std::vector<Segmentation> segmentations;
   segmentations.reserve(recordings.size());
+  std::vector<RecordingNoise> noise;  // per recording, along engagement
+  noise.reserve(recordings.size());
   std::vector<std::vector<double>> plane_selections(pattern.planes.size());
 
   // Segmentation and attribution of every excursion to a gear.
@@ -445,6 +507,8 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
     report(segment_share * static_cast<double>(r) / static_cast<double>(recordings.size()),
            "segmenting " + rec.origin);
     segmentations.push_back(segment_recording(rec, seg_options));
+    noise.push_back({noise_standard_deviation(rec.force_engagement_n),
+                     noise_standard_deviation(rec.engagement_m)});
     result.samples += rec.size();
     std::vector<std::size_t> repetition_count(pattern.gears.size(), 0);
     for (const Excursion& x : segmentations.back().excursions) {
@@ -676,9 +740,14 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
     std::vector<double> plateau_hi;
     BranchSamples push;
     BranchSamples pull;
+    std::vector<double> blocker_s;  // every hold at the blocker, static or dynamic
+    std::vector<double> blocker_f;
+    double blocker_force_noise_n = 0.0;  // sample-weighted mean of the recordings' noise
+    double blocker_position_noise_m = 0.0;
     // Synchronization plateaus; a static engagement can hold at the blocker
     // too (the ring indexes only under some force), far below the gear's
-    // dynamic synchronization: such a hold is kept in the push branch.
+    // dynamic synchronization: such a hold stays out of the sync means but
+    // still measures the blocker's stiffness.
     double highest_peak = 0.0;
     for (const Attributed& a : work[g].excursions) {
       RepetitionResult& rep = gear.repetitions[a.result_index];
@@ -720,9 +789,18 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
       // A branch holds the samples moving its way: a bounce back toward the
       // gear on the way out (or the reverse) is neither push nor pull.
       const double still = seg_options.plateau_speed_m_per_s;
+      if (x.sync) {
+        for (std::size_t i = x.sync->begin; i < x.sync->end; ++i) {
+          blocker_s.push_back(d * rec.engagement_m[i]);
+          blocker_f.push_back(d * rec.force_engagement_n[i]);
+        }
+        const auto n = static_cast<double>(x.sync->end - x.sync->begin);
+        blocker_force_noise_n += n * noise[a.recording].force_n;
+        blocker_position_noise_m += n * noise[a.recording].position_m;
+      }
       for (std::size_t i = x.begin; i < x.push_end; ++i) {
-        if (dynamic && i >= x.sync->begin && i < x.sync->end) {
-          continue;  // the plateau is overlaid below from its peak
+        if (x.sync && i >= x.sync->begin && i < x.sync->end) {
+          continue;  // the hold is overlaid below as the blocker's line
         }
         if (d * seg.engagement_velocity_m_s[i] > -still) {
           add(push, i);
@@ -734,6 +812,15 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
             add(pull, i);
           }
         }
+      }
+    }
+    std::optional<BlockerLine> blocker;
+    if (!blocker_s.empty()) {
+      const auto n = static_cast<double>(blocker_s.size());
+      blocker = blocker_line(blocker_s, blocker_f, blocker_force_noise_n / n,
+                             blocker_position_noise_m / n);
+      if (blocker) {
+        gear.blocker_stiffness_n_per_m = blocker->stiffness_n_per_m;
       }
     }
     gear.engaged_m = mean_of(engaged);
@@ -793,11 +880,22 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
         measured = fit_knots(binned, options.branch_min_segment_m, options.branch_max_segments,
                              options.branch_max_candidates);
       }
-      Knots knots =
-          extend_with(measured, mapped, 0.0, out.end_stop_m, 0.5 * options.branch_min_segment_m);
+      Knots knots = pin_neutral(
+          extend_with(measured, mapped, 0.0, out.end_stop_m, 0.5 * options.branch_min_segment_m),
+          kNeutralRampM);
       if (plateau && key == "push" && gear.sync_peak_n) {
-        knots = overlay_plateau(knots, plateau->first, plateau->second, *gear.sync_peak_n,
-                                0.5 * options.branch_min_segment_m);
+        const double margin = 0.5 * options.branch_min_segment_m;
+        const double peak = *gear.sync_peak_n;
+        const double foot =
+            blocker_f.empty() ? peak : std::min(peak, quantile_of(blocker_f, kBlockerFootQuantile));
+        const double lo = blocker ? blocker->position_at(foot) : 0.0;
+        const double hi = blocker ? blocker->position_at(peak) : 0.0;
+        if (blocker && lo > margin && hi - lo < kMaxBlockerTravelM &&
+            hi + margin < out.engage_threshold_m) {
+          knots = overlay_segment(knots, lo, foot, hi, peak, margin);
+        } else {
+          knots = overlay_segment(knots, plateau->first, peak, plateau->second, peak, margin);
+        }
       }
       return make_curve(knots, pattern, fmt::format("gears[{}].{}", g, key));
     };

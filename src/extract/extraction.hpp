@@ -14,7 +14,11 @@
 //   - the selection crossgate curve and the reverse crossing, fitted to the
 //     crossgate registrations (both sweep directions averaged);
 //   - from dynamic engagements, the synchronization peak force and impulse
-//     over the synchronization plateau, mean over repetitions.
+//     over the synchronization plateau, mean over repetitions;
+//   - from every hold at the blocker (static and dynamic), the blocker's
+//     stiffness: the push branch climbs the blocker along that line to the
+//     sync peak, so a force rising at an all but constant position renders
+//     as the recording holds it.
 // Off the tick (allocates). Deterministic.
 #pragma once
 
@@ -101,6 +105,9 @@ struct GearResult {
   std::size_t dynamic_repetitions{0};
   std::optional<double> sync_peak_n;       // mean over dynamic repetitions
   std::optional<double> sync_impulse_n_s;  // mean over dynamic repetitions
+  // Stiffness of the blocker contact (force along s against s over every
+  // hold at the blocker, Deming regression), if the holds determine it.
+  std::optional<double> blocker_stiffness_n_per_m;
   std::size_t push_knots{0};
   std::size_t pull_knots{0};
 };

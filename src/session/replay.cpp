@@ -10,6 +10,7 @@
 
 #include "control/telemetry.hpp"
 #include "core/input_error.hpp"
+#include "core/statistics.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "kinematics/spherical_lever.hpp"

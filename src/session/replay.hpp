@@ -55,8 +55,10 @@ struct ReplayOptions {
   // Smoothing of the recorded path (position and its velocity) and of the
   // recorded force used as feed-forward (local quadratic, +- half windows):
   // sensor noise must neither shake the stiff grip nor be copied into the
-  // rendered force.
-  double path_smoothing_s{0.005};
+  // rendered force. At 500 Hz, +- 5 ms holds 5 samples: the 0.05 mm noise
+  // left on the set-point put 0.87 N of noise into the rendered force
+  // (c635-static); +- 10 ms leaves 0.28 N (measured, docs/validation.md).
+  double path_smoothing_s{0.010};
   double force_smoothing_s{0.010};
   bool force_feedforward{true};
   // The knob is held at the first recorded point this long before the

@@ -129,24 +129,6 @@ SmoothedSignal smooth_local_quadratic(const std::vector<double>& time_s,
   return out;
 }
 
-double noise_standard_deviation(const std::vector<double>& y) {
-  if (y.size() < 3) {
-    return 0.0;
-  }
-  std::vector<double> second;
-  second.reserve(y.size() - 2);
-  for (std::size_t i = 1; i + 1 < y.size(); ++i) {
-    second.push_back(y[i + 1] - 2.0 * y[i] + y[i - 1]);
-  }
-  const double centre = median(second);
-  for (double& d : second) {
-    d = std::abs(d - centre);
-  }
-  // Var(y[i+1] - 2 y[i] + y[i-1]) = 6 sigma^2 for white noise; 1.4826 * MAD
-  // estimates a Gaussian's standard deviation.
-  return 1.4826 * median(std::move(second)) / std::sqrt(6.0);
-}
-
 const char* to_string(Phase phase) noexcept {
   switch (phase) {
     case Phase::NeutralDetent:

@@ -33,11 +33,6 @@ struct SmoothedSignal {
 SmoothedSignal smooth_local_quadratic(const std::vector<double>& time_s,
                                       const std::vector<double>& y, double half_window_s);
 
-// Standard deviation of white measurement noise on y, from second differences
-// (robust: 1.4826 * median absolute deviation / sqrt(6)), so that the kinks
-// of a piecewise-linear force curve do not count as noise. 0 for < 3 samples.
-double noise_standard_deviation(const std::vector<double>& y);
-
 enum class Phase {
   NeutralDetent,    // s below the neutral lane's half width
   FreeTravel,       // up to the pre-sync ramp

@@ -159,16 +159,38 @@ TEST_F(ExtractionOnC635, FitsPullBranchesThatFollowTheRecordedForce) {
   }
 }
 
-TEST_F(ExtractionOnC635, PutsTheSyncPlateauIntoThePushBranchAtTheMeasuredPeak) {
+TEST_F(ExtractionOnC635, PushBranchClimbsTheBlockerAtItsStiffnessToTheMeasuredSyncPeak) {
   for (std::size_t g = 0; g < pattern_->gears.size(); ++g) {
     const GearResult& gear = result_->gears[g];
     const gearbox::GearProfile& fitted = result_->profile.gears[g];
     ASSERT_TRUE(gear.sync_peak_n.has_value());
-    double highest = -1e9;
-    for (double s = fitted.sync_start_m; s <= fitted.sync_end_m; s += 0.00005) {
-      highest = std::max(highest, fitted.push(s));
+    ASSERT_TRUE(gear.blocker_stiffness_n_per_m.has_value());
+    // The generator's blocker contact: 300 N/mm (synthetic_recording.cpp).
+    EXPECT_NEAR(*gear.blocker_stiffness_n_per_m, 300000.0, 30000.0) << gear.name;
+    const std::vector<double>& x = fitted.push.x();
+    const std::vector<double>& y = fitted.push.y();
+    std::size_t top = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (x[i] >= fitted.sync_start_m && x[i] <= fitted.sync_end_m && y[i] > y[top]) {
+        top = i;
+      }
     }
-    EXPECT_NEAR(highest, *gear.sync_peak_n, 1e-9) << gear.name;
+    EXPECT_NEAR(y[top], *gear.sync_peak_n, 1e-9) << gear.name;
+    // The knot before the peak is the foot of the blocker line: the branch
+    // rises at the measured stiffness, not as a step or a flat plateau.
+    ASSERT_GT(top, 0U);
+    const double slope = (y[top] - y[top - 1]) / (x[top] - x[top - 1]);
+    EXPECT_NEAR(slope, *gear.blocker_stiffness_n_per_m, 1e-6 * slope) << gear.name;
+  }
+}
+
+TEST_F(ExtractionOnC635, BothBranchesPassThroughZeroAtNeutral) {
+  for (const gearbox::GearProfile& fitted : result_->profile.gears) {
+    EXPECT_DOUBLE_EQ(fitted.push(0.0), 0.0) << fitted.name;
+    EXPECT_DOUBLE_EQ(fitted.pull(0.0), 0.0) << fitted.name;
+    // No step at rest: the next knot is at least 0.25 mm out.
+    EXPECT_GE(fitted.push.x()[1], 0.00025 - 1e-12) << fitted.name;
+    EXPECT_GE(fitted.pull.x()[1], 0.00025 - 1e-12) << fitted.name;
   }
 }
 

@@ -495,16 +495,6 @@ TEST(ShiftQuality, SegmentationLabelsPhasesAndStrokesByPosition) {
   EXPECT_NEAR(w.second_bump_m, 0.031, 0.0002);
 }
 
-TEST(ShiftQuality, NoiseEstimateIgnoresTheKinksOfAPiecewiseLinearSignal) {
-  std::vector<double> y;
-  Random noise(3);
-  for (int i = 0; i < 4000; ++i) {
-    const double x = i % 200 < 100 ? i % 200 : 200 - i % 200;  // triangle wave, 2 kinks/200
-    y.push_back(0.5 * x + 2.0 * noise.normal());
-  }
-  EXPECT_NEAR(noise_standard_deviation(y), 2.0, 0.15);
-}
-
 TEST(ShiftQuality, LocalQuadraticSmoothingIsExactOnAParabolaWithUnevenSampling) {
   std::vector<double> t;
   std::vector<double> y;
