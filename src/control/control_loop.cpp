@@ -4,13 +4,53 @@
 #include <cmath>
 
 namespace gearshift::control {
+namespace {
+
+double smoothstep(double x) noexcept {
+  const double s = std::clamp(x, 0.0, 1.0);
+  return s * s * (3.0 - 2.0 * s);
+}
+
+bool positive_finite(double value) noexcept { return std::isfinite(value) && value > 0.0; }
+
+bool valid(const ControlConfig& config) noexcept {
+  const SafetyLimits& l = config.limits;
+  bool ok =
+      positive_finite(config.rate_hz) && positive_finite(l.max_knob_force_n) &&
+      std::isfinite(l.ramp_in_s) && l.ramp_in_s >= 0.0 && std::isfinite(l.stiff_headroom) &&
+      l.stiff_headroom >= 0.0 && l.stiff_headroom < 1.0 && positive_finite(l.torque_fault_factor) &&
+      std::isfinite(config.swap_blend_s) && config.swap_blend_s >= 0.0 &&
+      positive_finite(config.watchdog.communication_timeout_s) &&
+      config.watchdog.stale_readings > 0 && positive_finite(config.watchdog.max_position_step_m);
+  for (std::size_t i = 0; i < device::kAxisCount; ++i) {
+    ok = ok && positive_finite(l.max_joint_torque_nm[i]) &&
+         std::isfinite(l.max_torque_rate_nm_per_s[i]) && l.max_torque_rate_nm_per_s[i] >= 0.0;
+  }
+  return ok;
+}
+
+}  // namespace
+
+const char* to_string(LifecycleState state) noexcept {
+  switch (state) {
+    case LifecycleState::Unconfigured:
+      return "unconfigured";
+    case LifecycleState::Inactive:
+      return "inactive";
+    case LifecycleState::Active:
+      return "active";
+    case LifecycleState::Fault:
+      return "fault";
+  }
+  return "unknown";
+}
 
 ControlLoop::ControlLoop(device::Device& device, render::Renderer& renderer,
                          stability::StabilityFilter& stability,
                          std::array<estimation::VelocityEstimator*, device::kAxisCount> estimators,
                          const ControlConfig& config, TelemetryRing* telemetry)
     : device_(device),
-      renderer_(renderer),
+      renderer_(&renderer),
       stability_(stability),
       estimators_(estimators),
       config_(config),
@@ -18,6 +58,7 @@ ControlLoop::ControlLoop(device::Device& device, render::Renderer& renderer,
       lever_(device.capabilities().geometry),
       envelope_(lever_, config.limits),
       period_s_(1.0 / config.rate_hz),
+      limits_update_(config.limits),
       command_delay_cycles_(std::clamp(device.capabilities().command_delay_cycles, 0,
                                        static_cast<int>(kCommandHistorySlots) - 2)) {
   if (!config_.ripple.empty()) {
@@ -25,9 +66,24 @@ ControlLoop::ControlLoop(device::Device& device, render::Renderer& renderer,
   }
 }
 
+bool ControlLoop::configure() noexcept {
+  const LifecycleState now = state();
+  if (now == LifecycleState::Inactive || now == LifecycleState::Active) {
+    return true;
+  }
+  if (now == LifecycleState::Fault || !valid(config_)) {
+    return false;
+  }
+  state_.store(LifecycleState::Inactive, std::memory_order_release);
+  return true;
+}
+
 device::IoResult ControlLoop::enable(double time_s) noexcept {
-  if (fault_ != FaultCause::None) {
+  if (state() == LifecycleState::Fault) {
     return device::IoResult::Rejected;  // a latched fault needs an explicit reset()
+  }
+  if (!configure()) {
+    return device::IoResult::Rejected;
   }
   const device::IoResult enabled = device_.enable();
   if (enabled != device::IoResult::Ok) {
@@ -42,10 +98,15 @@ device::IoResult ControlLoop::enable(double time_s) noexcept {
     estimators_[i]->reset(reading_.axes[i].angle_rad);
   }
   config_.ripple.align(reading_);
-  stability_.reset(lever_.knob_coordinates(reading_.joint_angles()));
+  const Vec2 knob = lever_.knob_coordinates(reading_.joint_angles());
+  stability_.reset(knob);
   method_history_.fill(Vec2{});
+  last_fresh_s_ = time_s;
+  last_sequence_ = reading_.sequence;
+  repeated_readings_ = 0;
+  previous_knob_m_ = knob;
   envelope_.arm(time_s);
-  enabled_ = true;
+  state_.store(LifecycleState::Active, std::memory_order_release);
   write_zero();
   return device::IoResult::Ok;
 }
@@ -53,18 +114,52 @@ device::IoResult ControlLoop::enable(double time_s) noexcept {
 void ControlLoop::disable() noexcept {
   write_zero();
   envelope_.disarm();
-  enabled_ = false;
+  if (state() == LifecycleState::Active) {
+    state_.store(LifecycleState::Inactive, std::memory_order_release);
+  }
   device_.disable();
 }
 
 void ControlLoop::trip(FaultCause cause) noexcept { latch(cause); }
 
 void ControlLoop::reset(double time_s) noexcept {
-  fault_ = FaultCause::None;
-  enabled_ = false;
+  if (state() != LifecycleState::Fault) {
+    return;
+  }
+  fault_.store(FaultCause::None, std::memory_order_release);
+  history_count_ = 0;
+  history_next_ = 0;
+  history_frozen_.store(false, std::memory_order_release);
+  state_.store(LifecycleState::Inactive, std::memory_order_release);
   // Re-enable starts from the measured position: estimators are re-primed
   // and forces ramp in again from zero.
   enable(time_s);
+}
+
+bool ControlLoop::request_renderer_swap(render::Renderer* next) noexcept {
+  if (next == nullptr || retired_renderer_.load(std::memory_order_acquire) != nullptr) {
+    return false;
+  }
+  render::Renderer* expected = nullptr;
+  return pending_renderer_.compare_exchange_strong(expected, next, std::memory_order_acq_rel);
+}
+
+render::Renderer* ControlLoop::take_retired_renderer() noexcept {
+  return retired_renderer_.exchange(nullptr, std::memory_order_acq_rel);
+}
+
+std::vector<TelemetrySample> ControlLoop::fault_history() const {
+  std::vector<TelemetrySample> out;
+  if (!history_frozen_.load(std::memory_order_acquire)) {
+    return out;
+  }
+  out.reserve(history_count_);
+  const std::size_t first =
+      (history_next_ + kFaultHistoryCycles - history_count_) % kFaultHistoryCycles;
+  for (std::size_t i = 0; i < history_count_; ++i) {
+    out.push_back(history_[(first + i) % kFaultHistoryCycles]);
+  }
+  return out;
 }
 
 void ControlLoop::write_zero() noexcept { device_.write(device::TorqueCommand{}); }
@@ -72,13 +167,66 @@ void ControlLoop::write_zero() noexcept { device_.write(device::TorqueCommand{})
 void ControlLoop::latch(FaultCause cause) noexcept {
   // Zero torque first, then remember why. The first cause wins.
   write_zero();
-  if (fault_ == FaultCause::None) {
-    fault_ = cause;
-  }
   envelope_.disarm();
+  if (fault() == FaultCause::None) {
+    fault_.store(cause, std::memory_order_release);
+  }
+  state_.store(LifecycleState::Fault, std::memory_order_release);
+}
+
+void ControlLoop::remember(const TelemetrySample& sample) noexcept {
+  if (history_frozen_.load(std::memory_order_relaxed)) {
+    return;
+  }
+  history_[history_next_] = sample;
+  history_next_ = (history_next_ + 1) % kFaultHistoryCycles;
+  history_count_ = std::min(history_count_ + 1, kFaultHistoryCycles);
+  if (fault() != FaultCause::None) {
+    history_frozen_.store(true, std::memory_order_release);
+  }
+}
+
+void ControlLoop::take_requests(double time_s) noexcept {
+  const auto trip_cause = static_cast<FaultCause>(pending_trip_.exchange(0));
+  if (trip_cause != FaultCause::None) {
+    latch(trip_cause);
+  }
+  switch (pending_request_.exchange(kRequestNone)) {
+    case kRequestEnable:
+      enable(time_s);
+      break;
+    case kRequestDisable:
+      disable();
+      break;
+    case kRequestReset:
+      reset(time_s);
+      break;
+    default:
+      break;
+  }
+  SafetyLimits limits{};
+  if (limits_update_.take(limits)) {
+    envelope_.set_limits(limits);
+  }
+}
+
+void ControlLoop::take_renderer_swap(double time_s) noexcept {
+  if (blend_from_ != nullptr) {
+    return;  // one swap at a time
+  }
+  render::Renderer* next = pending_renderer_.exchange(nullptr, std::memory_order_acq_rel);
+  if (next == nullptr) {
+    return;
+  }
+  blend_from_ = renderer_;
+  renderer_ = next;
+  blend_start_s_ = time_s;
 }
 
 void ControlLoop::tick(double time_s) noexcept {
+  take_requests(time_s);
+  take_renderer_swap(time_s);
+
   TelemetrySample sample{};
   sample.tick = counters_.ticks;
   sample.time_s = time_s;
@@ -95,10 +243,37 @@ void ControlLoop::tick(double time_s) noexcept {
     sample.flags |= kFlagSensorValid;
   }
 
-  bool run = enabled_ && fault_ == FaultCause::None;
-  if (run && read_result != device::IoResult::Ok) {
-    latch(FaultCause::DeviceReadFailed);
-    run = false;
+  bool run = state() == LifecycleState::Active;
+  const WatchdogConfig& watchdog = config_.watchdog;
+  if (run) {
+    bool fresh = false;
+    if (read_result == device::IoResult::Ok) {
+      if (reading_.sequence == last_sequence_) {
+        if (++repeated_readings_ >= watchdog.stale_readings) {
+          latch(FaultCause::StaleData);
+          run = false;
+        }
+      } else {
+        repeated_readings_ = 0;
+        last_sequence_ = reading_.sequence;
+        fresh = true;
+      }
+    } else if (read_result != device::IoResult::Timeout) {
+      latch(FaultCause::DeviceReadFailed);
+      run = false;
+    }
+    if (run && fresh) {
+      last_fresh_s_ = time_s;
+    } else if (run) {
+      // No fresh data this cycle: zero torque (never the last command), and
+      // a fault once the silence lasts longer than the timeout.
+      ++counters_.missed_readings;
+      if (time_s - last_fresh_s_ > watchdog.communication_timeout_s) {
+        latch(FaultCause::DeviceTimeout);
+      }
+      run = false;
+      sample.flags |= kFlagMissedReading;
+    }
   }
   if (run) {
     for (const device::AxisReading& axis : reading_.axes) {
@@ -117,23 +292,51 @@ void ControlLoop::tick(double time_s) noexcept {
     latch(FaultCause::NonFiniteState);
     run = false;
   }
+  Vec2 knob_m{};
+  if (run) {
+    knob_m = lever_.knob_coordinates(angles);
+    if (norm(knob_m - previous_knob_m_) > watchdog.max_position_step_m) {
+      latch(FaultCause::EncoderSpike);
+      run = false;
+    }
+    previous_knob_m_ = knob_m;
+  }
 
   if (run) {
     // estimate
     const Vec2 joint_velocity{estimators_[0]->update(angles.theta1_rad, period_s_),
                               estimators_[1]->update(angles.theta2_rad, period_s_)};
-    const render::KnobState knob{time_s, lever_.knob_coordinates(angles),
-                                 lever_.knob_velocity(angles, joint_velocity)};
-    // render -> stability
-    const Vec2 rendered = renderer_.render(knob);
-    const bool split = config_.stabilize_stiff_part_only && renderer_.has_stiff_part();
-    const Vec2 controlled = split ? renderer_.stiff_force_n() : rendered;
+    const render::KnobState knob{time_s, knob_m, lever_.knob_velocity(angles, joint_velocity)};
+    // render (blending out a swapped renderer) -> stability
+    const auto render_parts = [&](render::Renderer& r, Vec2& controlled) {
+      const Vec2 force = r.render(knob);
+      const bool split = config_.stabilize_stiff_part_only && r.has_stiff_part();
+      controlled = split ? r.stiff_force_n() : force;
+      return force;
+    };
+    Vec2 controlled{};
+    Vec2 rendered = render_parts(*renderer_, controlled);
+    if (blend_from_ != nullptr) {
+      const double w = config_.swap_blend_s > 0.0
+                           ? smoothstep((time_s - blend_start_s_) / config_.swap_blend_s)
+                           : 1.0;
+      Vec2 old_controlled{};
+      const Vec2 old_rendered = render_parts(*blend_from_, old_controlled);
+      rendered = old_rendered * (1.0 - w) + rendered * w;
+      controlled = old_controlled * (1.0 - w) + controlled * w;
+      sample.flags |= kFlagSwapBlending;
+      if (w >= 1.0) {
+        retired_renderer_.store(blend_from_, std::memory_order_release);
+        blend_from_ = nullptr;
+        ++counters_.swaps;
+      }
+    }
     const Vec2 bypass = rendered - controlled;
     const stability::StabilityInput stability_input{
         knob, controlled, method_history_[static_cast<std::size_t>(command_delay_cycles_)],
-        period_s_, renderer_.context()};
-    const Vec2 stabilized = stability_.apply(stability_input) + bypass;
-    if (stabilized.x != rendered.x || stabilized.y != rendered.y) {
+        period_s_, renderer_->context()};
+    const Vec2 stabilized = stability_.apply(stability_input);
+    if (stabilized.x != controlled.x || stabilized.y != controlled.y) {
       sample.flags |= kFlagStabilityActive;
     }
     // safety envelope (gravity compensation opposes the lever's weight)
@@ -141,8 +344,17 @@ void ControlLoop::tick(double time_s) noexcept {
     const Vec2 gravity_compensation =
         g.enabled ? -lever_.gravity_joint_torque(angles, g.lever_mass_kg, g.com_distance_m)
                   : Vec2{};
-    const EnvelopeOutput out =
-        envelope_.apply(time_s, angles, stabilized, gravity_compensation, joint_velocity);
+    EnvelopeInput envelope_input{};
+    envelope_input.time_s = time_s;
+    envelope_input.period_s = period_s_;
+    envelope_input.angles = angles;
+    envelope_input.joint_velocity_rad_s = joint_velocity;
+    envelope_input.knob_position_m = knob.position_m;
+    envelope_input.knob_velocity_m_s = knob.velocity_m_s;
+    envelope_input.soft_force_n = bypass;
+    envelope_input.stiff_force_n = stabilized;
+    envelope_input.gravity_torque_nm = gravity_compensation;
+    const EnvelopeOutput out = envelope_.apply(envelope_input);
 
     sample.joint_velocity_rad_s = {joint_velocity.x, joint_velocity.y};
     sample.knob_position_m = knob.position_m;
@@ -155,6 +367,9 @@ void ControlLoop::tick(double time_s) noexcept {
     if (out.torque_clamped) {
       sample.flags |= kFlagTorqueClamped;
     }
+    if (out.motion_limited || out.slew_limited) {
+      sample.flags |= kFlagMotionLimited;
+    }
     counters_.last_knob_position_m = knob.position_m;
     // Whatever is written below (or zero on a fault) is what the drives
     // will hold; shift the history before knowing it.
@@ -164,8 +379,10 @@ void ControlLoop::tick(double time_s) noexcept {
     // write
     if (out.fault != FaultCause::None) {
       latch(out.fault);
+      counters_.last_commanded_force_n = {};
     } else if (device_.write(out.command) != device::IoResult::Ok) {
       latch(FaultCause::DeviceWriteFailed);
+      counters_.last_commanded_force_n = {};
     } else {
       sample.commanded_force_n = out.knob_force_n;
       sample.joint_torque_nm = out.command.joint_torque_nm;
@@ -177,7 +394,8 @@ void ControlLoop::tick(double time_s) noexcept {
       }
     }
   } else {
-    // Not active or faulted: the only command ever written is zero.
+    // Not active, faulted or without fresh data: the only command ever
+    // written is zero.
     write_zero();
     counters_.last_commanded_force_n = {};
     if (std::isfinite(angles.theta1_rad) && std::isfinite(angles.theta2_rad)) {
@@ -185,7 +403,8 @@ void ControlLoop::tick(double time_s) noexcept {
       counters_.last_knob_position_m = sample.knob_position_m;
     }
   }
-  sample.fault = static_cast<std::uint8_t>(fault_);
+  sample.fault = static_cast<std::uint8_t>(fault());
+  remember(sample);
 
   if (telemetry_ != nullptr && !telemetry_->try_push(sample)) {
     ++counters_.telemetry_dropped;

@@ -3,14 +3,31 @@
 // driven by simulated time or by the wall clock (control/drivers.hpp). Nothing
 // in tick() allocates, locks, logs, throws or waits (tests/control/
 // control_loop_alloc_test.cpp counts allocations).
+//
+// Lifecycle (ros2_control, CiA 402; docs/safety.md): Unconfigured ->
+// configure() -> Inactive -> enable() -> Active; any fault -> Fault, which
+// only an explicit reset() leaves. Torque commands are dead (zero is written)
+// unless Active. A fault writes zero torque first, then latches its cause and
+// freezes the last kFaultHistoryCycles cycles for the dump.
+//
+// Threads: tick() runs on the control thread. The request_*() methods, the
+// swaps and the state/fault/history accessors may be called from any other
+// (one) thread; they never block the tick, which takes them at the next cycle
+// boundary. The direct enable()/disable()/reset()/trip() are for the thread
+// that ticks (or before/after the ticking thread runs).
 #pragma once
 
 #include <array>
+#include <atomic>
+#include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "control/fault.hpp"
+#include "control/ripple_compensation.hpp"
 #include "control/safety_envelope.hpp"
 #include "control/telemetry.hpp"
+#include "core/triple_buffer.hpp"
 #include "device/device.hpp"
 #include "estimation/velocity_estimator.hpp"
 #include "kinematics/spherical_lever.hpp"
@@ -21,11 +38,30 @@ namespace gearshift::control {
 
 // Sized for the largest command delay a device may report (sim/lever_model.hpp).
 inline constexpr std::size_t kCommandHistorySlots = 18;
+// Cycles of state and command kept for the fault dump (0.5 s at 1 kHz).
+inline constexpr std::size_t kFaultHistoryCycles = 512;
+
+enum class LifecycleState : std::uint8_t { Unconfigured, Inactive, Active, Fault };
+const char* to_string(LifecycleState state) noexcept;
 
 struct GravityCompensation {
   bool enabled{false};
   double lever_mass_kg{0.0};
   double com_distance_m{0.0};
+};
+
+// The device watchdogs (beside the envelope's velocity and workspace ones).
+struct WatchdogConfig {
+  // No fresh reading for longer than this: DeviceTimeout. Cycles without one
+  // write zero torque meanwhile (never the last command). Assumption: 10 ms,
+  // libfranka allows 20 lost packets at 1 kHz.
+  double communication_timeout_s{0.010};
+  // This many readings in a row with the same sequence number: StaleData.
+  int stale_readings{10};
+  // The knob moving further than this between two readings is an encoder
+  // spike, not motion (assumption: 3 cycles at the 3 m/s velocity watchdog
+  // at 1 kHz; the simulated encoder's spikes are far smaller).
+  double max_position_step_m{0.009};
 };
 
 struct ControlConfig {
@@ -35,14 +71,19 @@ struct ControlConfig {
   // (docs/stability.md); false: the method sees the whole rendered force.
   bool stabilize_stiff_part_only{true};
   SafetyLimits limits{};
+  WatchdogConfig watchdog{};
   GravityCompensation gravity{};
   // Motor torque ripple and cogging feed-forward; the default is the identity.
   RippleCompensator ripple{};
+  // A renderer swap blends the old force into the new one over this time.
+  double swap_blend_s{0.05};
 };
 
 struct LoopCounters {
   std::uint64_t ticks{0};
   std::uint64_t telemetry_dropped{0};
+  std::uint64_t missed_readings{0};   // cycles without fresh data (zero torque written)
+  std::uint64_t swaps{0};             // renderer swaps completed
   double max_commanded_force_n{0.0};  // largest |F| written, knob space
   Vec2 last_knob_position_m{};        // measured, {selection, engagement}
   Vec2 last_commanded_force_n{};      // knob force the last command represents
@@ -56,33 +97,70 @@ class ControlLoop {
               std::array<estimation::VelocityEstimator*, device::kAxisCount> estimators,
               const ControlConfig& config, TelemetryRing* telemetry);
 
-  // Off the tick: enable the drives, prime the estimators from a fresh read,
-  // arm the soft start. Returns the device's answer.
+  // Unconfigured -> Inactive once the configuration is valid (finite, positive
+  // rate and limits). False leaves the loop Unconfigured.
+  bool configure() noexcept;
+  // Inactive -> Active (configures first if needed): enable the drives, prime
+  // the estimators from a fresh read, arm the soft start. Refused in Fault.
   device::IoResult enable(double time_s) noexcept;
-  // Off the tick: zero torque, drives off.
+  // Active -> Inactive: zero torque, drives off. A Fault stays latched.
   void disable() noexcept;
 
   // One control cycle at time_s.
   void tick(double time_s) noexcept;
 
-  // Latch a fault from outside the tick (e.g. a stop request): zero torque is
-  // written at once.
+  // Latch a fault from the ticking thread (e.g. the driver's overrun
+  // watchdog, a stop request): zero torque is written at once.
   void trip(FaultCause cause) noexcept;
   // Explicit reset after a fault: clears the latch, re-primes from the
-  // measured position and restarts the soft start.
+  // measured position and restarts the soft start (Fault -> Active).
   void reset(double time_s) noexcept;
 
-  FaultCause fault() const noexcept { return fault_; }
+  // From another thread, taken at the next cycle boundary.
+  void request_enable() noexcept { pending_request_.store(kRequestEnable); }
+  void request_disable() noexcept { pending_request_.store(kRequestDisable); }
+  void request_reset() noexcept { pending_request_.store(kRequestReset); }
+  void request_trip(FaultCause cause) noexcept {
+    pending_trip_.store(static_cast<std::uint8_t>(cause));
+  }
+  // A prepared renderer takes over at the next cycle boundary, its force
+  // blended in over swap_blend_s. False while an earlier swap is pending,
+  // blending, or its retired renderer has not been taken back: try again.
+  // `next` must stay alive until take_retired_renderer() returns it.
+  bool request_renderer_swap(render::Renderer* next) noexcept;
+  // The renderer a finished swap replaced (null if none yet): the caller may
+  // destroy it now.
+  render::Renderer* take_retired_renderer() noexcept;
+  // New limits, taken at the next cycle boundary (wait-free).
+  void publish_limits(const SafetyLimits& limits) { limits_update_.publish(limits); }
+
+  LifecycleState state() const noexcept { return state_.load(std::memory_order_acquire); }
+  FaultCause fault() const noexcept { return fault_.load(std::memory_order_acquire); }
+  // The cycles up to and including the one that faulted, oldest first; empty
+  // unless a fault is latched (the history is frozen then).
+  std::vector<TelemetrySample> fault_history() const;
+
   const LoopCounters& counters() const noexcept { return counters_; }
   double period_s() const noexcept { return period_s_; }
   const kinematics::SphericalLever& lever() const noexcept { return lever_; }
+  const render::Renderer& renderer() const noexcept { return *renderer_; }
 
  private:
+  static constexpr std::uint8_t kRequestNone = 0;
+  static constexpr std::uint8_t kRequestEnable = 1;
+  static constexpr std::uint8_t kRequestDisable = 2;
+  static constexpr std::uint8_t kRequestReset = 3;
+
+  void take_requests(double time_s) noexcept;
+  void take_renderer_swap(double time_s) noexcept;
   void write_zero() noexcept;
   void latch(FaultCause cause) noexcept;
+  void remember(const TelemetrySample& sample) noexcept;
 
   device::Device& device_;
-  render::Renderer& renderer_;
+  render::Renderer* renderer_;
+  render::Renderer* blend_from_{nullptr};  // the renderer being blended out
+  double blend_start_s_{0.0};
   stability::StabilityFilter& stability_;
   std::array<estimation::VelocityEstimator*, device::kAxisCount> estimators_;
   ControlConfig config_;
@@ -90,16 +168,31 @@ class ControlLoop {
   kinematics::SphericalLever lever_;
   SafetyEnvelope envelope_;
   double period_s_;
-  FaultCause fault_{FaultCause::None};
-  bool enabled_{false};
+  std::atomic<LifecycleState> state_{LifecycleState::Unconfigured};
+  std::atomic<FaultCause> fault_{FaultCause::None};
+  std::atomic<std::uint8_t> pending_request_{kRequestNone};
+  std::atomic<std::uint8_t> pending_trip_{0};
+  std::atomic<render::Renderer*> pending_renderer_{nullptr};
+  std::atomic<render::Renderer*> retired_renderer_{nullptr};
+  TripleBuffer<SafetyLimits> limits_update_;
   LoopCounters counters_{};
   device::DeviceReading reading_{};
+  // Watchdog state.
+  double last_fresh_s_{0.0};
+  std::uint64_t last_sequence_{0};
+  int repeated_readings_{0};
+  Vec2 previous_knob_m_{};
   // The commanded knob forces of the part the stability method controls
   // (the command less what bypassed the method), newest first: entry d is
   // what the drives held over the interval that just ended (d = command
   // delay), as the method's energy books need it.
   std::array<Vec2, kCommandHistorySlots> method_history_{};
   int command_delay_cycles_{0};
+  // The last cycles for the fault dump: a ring, frozen once a fault latches.
+  std::array<TelemetrySample, kFaultHistoryCycles> history_{};
+  std::size_t history_next_{0};
+  std::size_t history_count_{0};
+  std::atomic<bool> history_frozen_{false};
 };
 
 }  // namespace gearshift::control

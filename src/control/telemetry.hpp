@@ -34,6 +34,9 @@ enum TelemetryFlags : std::uint8_t {
   kFlagTorqueClamped = 1U << 2U,
   kFlagCurrentLimited = 1U << 3U,
   kFlagStabilityActive = 1U << 4U,  // the stability method changed the force
+  kFlagMotionLimited = 1U << 5U,    // velocity limiter, workspace limit or slew limit acted
+  kFlagMissedReading = 1U << 6U,    // no fresh reading: zero torque this cycle
+  kFlagSwapBlending = 1U << 7U,     // a renderer swap is blending
 };
 
 // 8192 cycles = 8 s of slack at 1 kHz before the tick starts dropping samples.

@@ -15,6 +15,7 @@
 #include "io/csv_logger.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
+#include "kinematics/spherical_lever.hpp"
 #include "session/ripple_identification.hpp"
 #include "sim/hand.hpp"
 #include "sim/shift_pattern.hpp"
@@ -28,6 +29,12 @@ constexpr double kMaxDurationS = 3600.0;
 constexpr double kForceHeadroom = 0.8;
 constexpr double kMaxKnobForceN = 150.0;
 constexpr double kRampInS = 0.3;
+// The torque slew limit lets a joint go from zero to its peak in this time
+// (assumption: two cycles at 1 kHz; a 60 N/mm wall hit at 1 m/s asks for less).
+constexpr double kTorqueRiseS = 0.002;
+// The workspace limit keeps motor force from pushing the knob into the
+// device's mechanical stops: the box ends this far inside them.
+constexpr double kWorkspaceInsetM = 0.002;
 
 control::ControlConfig make_control_config(const sim::LeverModel& model,
                                            const device::DeviceCapabilities& caps, double rate_hz) {
@@ -42,6 +49,22 @@ control::ControlConfig make_control_config(const sim::LeverModel& model,
   }
   config.limits.max_knob_force_n = knob_force_limit;
   config.limits.ramp_in_s = kRampInS;
+  for (std::size_t i = 0; i < device::kAxisCount; ++i) {
+    config.limits.max_torque_rate_nm_per_s[i] = caps.axes[i].peak_joint_torque_nm() / kTorqueRiseS;
+  }
+  const kinematics::SphericalLever lever(caps.geometry);
+  const sim::JointLimitParams& sel = model.axes[0].limits;
+  const sim::JointLimitParams& eng = model.axes[1].limits;
+  control::WorkspaceLimits& box = config.limits.workspace;
+  const double sel_a = lever.knob_coordinates({sel.min_rad, 0.0}).x;
+  const double sel_b = lever.knob_coordinates({sel.max_rad, 0.0}).x;
+  const double eng_a = lever.knob_coordinates({0.0, eng.min_rad}).y;
+  const double eng_b = lever.knob_coordinates({0.0, eng.max_rad}).y;
+  box.enabled = true;
+  box.min_m = {std::min(sel_a, sel_b) + kWorkspaceInsetM,
+               std::min(eng_a, eng_b) + kWorkspaceInsetM};
+  box.max_m = {std::max(sel_a, sel_b) - kWorkspaceInsetM,
+               std::max(eng_a, eng_b) - kWorkspaceInsetM};
   config.gravity = {true, model.gravity.lever_mass_kg, model.gravity.com_distance_m};
   return config;
 }

@@ -183,7 +183,7 @@ TEST(TickAllocation, FaultPathAllocatesNothing) {
     const CountAllocations counter;
     for (int k = 0; k < 100; ++k) {
       renderer.force = k == 50 ? Vec2{std::numeric_limits<double>::quiet_NaN(), 0.0}
-                               : Vec2{300.0, -300.0};  // clamped
+                               : Vec2{150.0, -150.0};  // clamped (torque), not a runaway
       loop.tick(0.001 * k);
     }
     allocations = counter.count();

@@ -1,7 +1,10 @@
 #include "control/control_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -27,6 +30,9 @@ struct LoopFixture : ::testing::Test {
     c.limits.max_knob_force_n = 150.0;
     c.limits.max_joint_torque_nm = {40.0, 40.0};
     c.limits.ramp_in_s = ramp_s;
+    // Wherever the knob is, the soft start begins at enable (its wait for
+    // neutral has tests of its own).
+    c.limits.soft_start_radius_m = 10.0;
     return c;
   }
   ControlLoop make(const ControlConfig& c) {
@@ -141,15 +147,205 @@ TEST_F(LoopFixture, DriveFaultZeroesTorqueAndNamesTheCause) {
   EXPECT_STREQ(to_string(loop.fault()), "drive_fault");
 }
 
-TEST_F(LoopFixture, ReadFailureLatchesAndWritesZero) {
+TEST_F(LoopFixture, CommunicationErrorLatchesAndWritesZero) {
   ControlLoop loop = make(config(0.0));
   renderer.force = {10.0, 10.0};
   ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
   loop.tick(0.0);
-  device.read_result = device::IoResult::Timeout;
+  device.read_result = device::IoResult::CommunicationError;
   loop.tick(0.001);
   EXPECT_TRUE(is_zero(device.last_write()));
   EXPECT_EQ(loop.fault(), FaultCause::DeviceReadFailed);
+  EXPECT_EQ(loop.state(), LifecycleState::Fault);
+}
+
+TEST_F(LoopFixture, MissedReadingsWriteZeroAndFaultOnceTheSilenceOutlastsTheTimeout) {
+  ControlConfig c = config(0.0);
+  c.watchdog.communication_timeout_s = 0.0045;
+  ControlLoop loop = make(c);
+  renderer.force = {10.0, 10.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  loop.tick(0.0);
+  ASSERT_FALSE(is_zero(device.last_write()));
+  device.read_result = device::IoResult::Timeout;
+  for (int i = 1; i <= 4; ++i) {
+    loop.tick(0.001 * i);
+    EXPECT_TRUE(is_zero(device.last_write())) << i;  // never the last command
+    EXPECT_EQ(loop.fault(), FaultCause::None) << i;
+  }
+  loop.tick(0.005);
+  EXPECT_EQ(loop.fault(), FaultCause::DeviceTimeout);
+  EXPECT_TRUE(is_zero(device.last_write()));
+  EXPECT_EQ(loop.counters().missed_readings, 5U);
+}
+
+TEST_F(LoopFixture, AMissedReadingInBetweenDoesNotFault) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {10.0, 10.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  for (int i = 0; i < 100; ++i) {
+    device.read_result = i % 3 == 0 ? device::IoResult::Timeout : device::IoResult::Ok;
+    loop.tick(0.001 * i);
+  }
+  EXPECT_EQ(loop.fault(), FaultCause::None);
+  EXPECT_EQ(loop.counters().missed_readings, 34U);
+}
+
+TEST_F(LoopFixture, ReadingsThatStopChangingAreStaleData) {
+  ControlConfig c = config(0.0);
+  c.watchdog.stale_readings = 5;
+  ControlLoop loop = make(c);
+  renderer.force = {10.0, 10.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  loop.tick(0.0);
+  device.freeze_sequence = true;
+  for (int i = 1; i < 5; ++i) {
+    loop.tick(0.001 * i);
+    EXPECT_TRUE(is_zero(device.last_write()));
+    EXPECT_EQ(loop.fault(), FaultCause::None);
+  }
+  loop.tick(0.005);
+  EXPECT_EQ(loop.fault(), FaultCause::StaleData);
+}
+
+TEST_F(LoopFixture, AJointAngleJumpBeyondAnyMotionIsAnEncoderSpike) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {10.0, 10.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  loop.tick(0.0);
+  set_angles(0.001, 0.0);  // 0.2 mm: motion
+  loop.tick(0.001);
+  EXPECT_EQ(loop.fault(), FaultCause::None);
+  set_angles(0.001, 0.2);  // 40 mm in one cycle
+  loop.tick(0.002);
+  EXPECT_EQ(loop.fault(), FaultCause::EncoderSpike);
+  EXPECT_TRUE(is_zero(device.last_write()));
+}
+
+TEST_F(LoopFixture, TorqueCommandsAreDeadUnlessActive) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {20.0, 20.0};
+  EXPECT_EQ(loop.state(), LifecycleState::Unconfigured);
+  loop.tick(0.0);
+  EXPECT_TRUE(is_zero(device.last_write()));
+  ASSERT_TRUE(loop.configure());
+  EXPECT_EQ(loop.state(), LifecycleState::Inactive);
+  loop.tick(0.001);
+  EXPECT_TRUE(is_zero(device.last_write()));
+  ASSERT_EQ(loop.enable(0.002), device::IoResult::Ok);
+  EXPECT_EQ(loop.state(), LifecycleState::Active);
+  loop.tick(0.003);
+  EXPECT_FALSE(is_zero(device.last_write()));
+  loop.disable();
+  EXPECT_EQ(loop.state(), LifecycleState::Inactive);
+  loop.tick(0.004);
+  EXPECT_TRUE(is_zero(device.last_write()));
+  ASSERT_EQ(loop.enable(0.005), device::IoResult::Ok);
+  loop.trip(FaultCause::ExternalFault);
+  EXPECT_EQ(loop.state(), LifecycleState::Fault);
+  loop.tick(0.006);
+  EXPECT_TRUE(is_zero(device.last_write()));
+  loop.disable();  // a fault stays latched through disable
+  EXPECT_EQ(loop.state(), LifecycleState::Fault);
+  EXPECT_EQ(loop.enable(0.007), device::IoResult::Rejected);
+}
+
+TEST_F(LoopFixture, AnInvalidConfigurationStaysUnconfigured) {
+  ControlConfig c = config(0.0);
+  c.limits.max_joint_torque_nm = {40.0, std::numeric_limits<double>::quiet_NaN()};
+  ControlLoop loop = make(c);
+  EXPECT_FALSE(loop.configure());
+  EXPECT_EQ(loop.enable(0.0), device::IoResult::Rejected);
+  EXPECT_EQ(loop.state(), LifecycleState::Unconfigured);
+  EXPECT_EQ(device.enable_calls, 0);
+}
+
+TEST_F(LoopFixture, RequestsAreTakenAtTheNextCycleBoundary) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {0.0, 20.0};
+  loop.request_enable();
+  EXPECT_EQ(loop.state(), LifecycleState::Unconfigured);  // nothing happens off the tick
+  loop.tick(0.0);
+  EXPECT_EQ(loop.state(), LifecycleState::Active);
+  EXPECT_FALSE(is_zero(device.last_write()));
+  loop.request_trip(FaultCause::ExternalFault);
+  loop.tick(0.001);
+  EXPECT_EQ(loop.fault(), FaultCause::ExternalFault);
+  EXPECT_TRUE(is_zero(device.last_write()));
+  loop.request_reset();
+  loop.tick(0.002);
+  EXPECT_EQ(loop.state(), LifecycleState::Active);
+  EXPECT_EQ(loop.fault(), FaultCause::None);
+  loop.request_disable();
+  loop.tick(0.003);
+  EXPECT_EQ(loop.state(), LifecycleState::Inactive);
+}
+
+TEST_F(LoopFixture, PublishedLimitsAreTakenAtTheNextCycle) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {0.0, 100.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  loop.tick(0.0);
+  EXPECT_NEAR(loop.counters().last_commanded_force_n.y, 100.0, 1e-9);
+  SafetyLimits lower = config(0.0).limits;
+  lower.max_knob_force_n = 40.0;
+  loop.publish_limits(lower);
+  loop.tick(0.001);
+  EXPECT_NEAR(loop.counters().last_commanded_force_n.y, 40.0, 1e-9);
+}
+
+TEST_F(LoopFixture, ARendererSwapBlendsTheForceOverTheBlendTimeAndRetiresTheOldRenderer) {
+  ControlConfig c = config(0.0);
+  c.swap_blend_s = 0.05;
+  ControlLoop loop = make(c);
+  ScriptedRenderer next;
+  renderer.force = {0.0, 10.0};
+  next.force = {0.0, 60.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  loop.tick(0.0);
+  ASSERT_TRUE(loop.request_renderer_swap(&next));
+  EXPECT_FALSE(loop.request_renderer_swap(&next));  // one at a time
+  double previous = loop.counters().last_commanded_force_n.y;
+  double largest_step = 0.0;
+  for (int i = 1; i <= 80; ++i) {
+    loop.tick(0.001 * i);
+    const double force = loop.counters().last_commanded_force_n.y;
+    largest_step = std::max(largest_step, std::abs(force - previous));
+    previous = force;
+  }
+  EXPECT_NEAR(previous, 60.0, 1e-9);
+  // A smoothstep over 50 cycles moves at most 1.5 / 50 of the difference per cycle.
+  EXPECT_LE(largest_step, 1.5 * 50.0 / 50.0 + 1e-9);
+  EXPECT_EQ(&loop.renderer(), &next);
+  EXPECT_EQ(loop.take_retired_renderer(), &renderer);
+  EXPECT_EQ(loop.take_retired_renderer(), nullptr);
+  EXPECT_EQ(loop.counters().swaps, 1U);
+}
+
+TEST_F(LoopFixture, FaultHistoryHoldsTheCyclesUpToTheFaultAndStaysFrozen) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {0.0, 10.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  EXPECT_TRUE(loop.fault_history().empty());  // nothing to dump without a fault
+  const int before = static_cast<int>(kFaultHistoryCycles) + 100;
+  for (int i = 0; i < before; ++i) {
+    loop.tick(0.001 * i);
+  }
+  renderer.force = {std::numeric_limits<double>::quiet_NaN(), 0.0};
+  loop.tick(0.001 * before);
+  for (int i = 1; i < 50; ++i) {
+    loop.tick(0.001 * (before + i));
+  }
+  const std::vector<TelemetrySample> history = loop.fault_history();
+  ASSERT_EQ(history.size(), kFaultHistoryCycles);
+  EXPECT_EQ(history.back().tick, static_cast<std::uint64_t>(before));
+  EXPECT_EQ(history.back().fault, static_cast<std::uint8_t>(FaultCause::NonFiniteCommand));
+  EXPECT_EQ(history.front().tick, static_cast<std::uint64_t>(before) - kFaultHistoryCycles + 1);
+  for (std::size_t i = 1; i < history.size(); ++i) {
+    EXPECT_EQ(history[i].tick, history[i - 1].tick + 1);
+  }
+  loop.reset(1.0);
+  EXPECT_TRUE(loop.fault_history().empty());
 }
 
 TEST_F(LoopFixture, NonFiniteMeasuredStateLatches) {

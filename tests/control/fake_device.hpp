@@ -2,6 +2,7 @@
 // and records every command written.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "device/device.hpp"
@@ -38,7 +39,10 @@ class FakeDevice final : public device::Device {
   }
   device::IoResult read(device::DeviceReading& out) noexcept override {
     out = reading;
-    ++out.sequence;
+    if (!freeze_sequence) {
+      ++sequence;
+    }
+    out.sequence = sequence;
     for (auto& axis : out.axes) {
       axis.status.enabled = enabled;
     }
@@ -60,6 +64,8 @@ class FakeDevice final : public device::Device {
   std::vector<device::TorqueCommand> writes;
   bool enabled{false};
   int enable_calls{0};
+  std::uint64_t sequence{0};
+  bool freeze_sequence{false};  // readings keep coming, the data does not (stale)
 };
 
 // Returns whatever force it is told to.
