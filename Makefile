@@ -41,8 +41,11 @@ demo: build
 	@$(GEARSHIFT) simulate --gearbox c635 --grip firm --method tdpa --log out/demo.csv
 	@echo "demo: telemetry log in out/demo.csv (columns: docs/telemetry.md)"
 
+# The Google Benchmark suite, then the control thread's wake-up latency next
+# to cyclictest's at the same rate and priority (scripts/bench-latency.sh).
 bench: build
 	@$(GEARSHIFT)_bench --benchmark_counters_tabular=true
+	@bash scripts/bench-latency.sh $(GEARSHIFT)
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs -r clang-format -i

@@ -1,6 +1,5 @@
 // gearshift: the command-line front end. Thin by design: parsing, dispatch,
 // one-line errors with exit status 2; the work lives in the library.
-#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -8,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "control/stop_signal.hpp"
 #include "core/input_error.hpp"
 
 namespace gearshift::app {
@@ -15,18 +15,6 @@ namespace gearshift::app {
 std::atomic<bool> g_stop_requested{false};
 
 namespace {
-
-extern "C" void request_stop(int /*signal*/) {
-  g_stop_requested.store(true, std::memory_order_relaxed);
-}
-
-void install_stop_handlers() {
-  struct sigaction action {};
-  action.sa_handler = request_stop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
 
 std::string first_line(std::string text) {
   const auto newline = text.find('\n');
@@ -54,6 +42,7 @@ int run(int argc, char** argv) {
   add_fit_command(app, action);
   add_extract_command(app, action);
   add_validate_command(app, action);
+  add_latency_command(app, action);
 
   try {
     app.parse(argc, argv);
@@ -66,7 +55,7 @@ int run(int argc, char** argv) {
     return kExitBadInput;
   }
 
-  install_stop_handlers();
+  control::install_stop_signal_handlers(g_stop_requested);
   try {
     return action();
   } catch (const gearshift::InputError& e) {

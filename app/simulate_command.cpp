@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "control/realtime.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "session/simulation_session.hpp"
@@ -23,6 +24,7 @@ struct SimulateArgs {
   double rate_hz{0.0};
   double duration_s{0.0};
   double shift_speed_m_s{0.0};
+  std::string fault_dump;  // --fault-dump as given (empty: the default)
   bool json{false};
 };
 
@@ -113,6 +115,10 @@ void print_summary(const session::SimulationResult& r) {
   if (!r.log_path.empty()) {
     fmt::print("log: {} ({} rows)\n", r.log_path, r.samples_logged);
   }
+  if (!r.fault_dump_path.empty()) {
+    fmt::print("fault dump: {} (the last cycles up to the fault, docs/safety.md)\n",
+               r.fault_dump_path);
+  }
 }
 
 }  // namespace
@@ -145,6 +151,10 @@ void add_simulate_command(CLI::App& parent, Action& action) {
       ->check(non_negative_integer())
       ->default_str("1");
   cmd->add_option("--log", args->options.log_path, "Write the per-cycle telemetry CSV here");
+  cmd->add_option("--fault-dump", args->fault_dump,
+                  "Where the last 512 cycles go if a fault latches (a stop included); default "
+                  "LOG.fault.csv with --log, else gearshift-fault.csv; 'none' for no dump "
+                  "(docs/safety.md)");
   cmd->add_option("--gearbox", args->options.gearbox,
                   "Render a gearbox profile (" +
                       fmt::format("{}", fmt::join(io::embedded_gearbox_names(), ", ")) +
@@ -170,8 +180,17 @@ void add_simulate_command(CLI::App& parent, Action& action) {
                   "Velocity estimator: [antispike+]bd|foaw-end|foaw-best[:key=value,...] "
                   "(docs/stability.md)")
       ->default_str("bd");
-  cmd->add_flag("--realtime", args->options.realtime,
-                "Run on the wall clock with absolute deadlines instead of simulated time");
+  CLI::Option* realtime_flag =
+      cmd->add_flag("--realtime", args->options.realtime,
+                    "Run on the wall clock with absolute deadlines instead of simulated time, on "
+                    "a real-time control thread (docs/realtime.md)");
+  cmd->add_option("--priority", args->options.realtime_priority,
+                  "SCHED_FIFO priority of the real-time control thread, 1..99")
+      ->default_str("80")
+      ->needs(realtime_flag);
+  cmd->add_option("--cpu", args->options.realtime_cpu,
+                  "Pin the real-time control thread to this CPU (default: any)")
+      ->needs(realtime_flag);
   cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the summary");
 
   cmd->callback([cmd, args, &action]() {
@@ -184,7 +203,23 @@ void add_simulate_command(CLI::App& parent, Action& action) {
     if (cmd->count("--shift-speed") > 0) {
       args->options.shift_speed_m_s = args->shift_speed_m_s;
     }
+    if (args->fault_dump == "none") {
+      args->options.fault_dump_path.clear();
+    } else if (!args->fault_dump.empty()) {
+      args->options.fault_dump_path = args->fault_dump;
+    } else {
+      args->options.fault_dump_path = args->options.log_path.empty()
+                                          ? std::string("gearshift-fault.csv")
+                                          : args->options.log_path + ".fault.csv";
+    }
     action = [args]() {
+      if (args->options.realtime) {
+        // Before anything is set up or written.
+        control::RealtimeSettings realtime{};
+        realtime.priority = args->options.realtime_priority;
+        realtime.cpu = args->options.realtime_cpu;
+        control::validate(realtime);
+      }
       const session::SimulationResult result =
           session::run_simulation(args->options, &g_stop_requested);
       if (args->json) {

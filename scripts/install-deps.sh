@@ -19,6 +19,7 @@ packages=(
   libcli11-dev
   libtomlplusplus-dev
   nlohmann-json3-dev
+  rt-tests
 )
 
 missing=()

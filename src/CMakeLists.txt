@@ -11,7 +11,7 @@ target_link_libraries(gearshift_core INTERFACE gearshift_options)
 add_library(gearshift_kinematics STATIC kinematics/spherical_lever.cpp)
 target_link_libraries(gearshift_kinematics PUBLIC gearshift_core)
 
-add_library(gearshift_device STATIC device/device.cpp)
+add_library(gearshift_device STATIC device/device.cpp device/fault_injector.cpp)
 target_link_libraries(gearshift_device PUBLIC gearshift_kinematics)
 
 add_library(gearshift_estimation STATIC

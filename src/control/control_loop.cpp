@@ -120,7 +120,11 @@ void ControlLoop::disable() noexcept {
   device_.disable();
 }
 
-void ControlLoop::trip(FaultCause cause) noexcept { latch(cause); }
+void ControlLoop::trip(FaultCause cause) noexcept {
+  latch(cause);
+  // Between cycles: the history already ends with the last cycle.
+  history_frozen_.store(true, std::memory_order_release);
+}
 
 void ControlLoop::reset(double time_s) noexcept {
   if (state() != LifecycleState::Fault) {
@@ -308,22 +312,30 @@ void ControlLoop::tick(double time_s) noexcept {
                               estimators_[1]->update(angles.theta2_rad, period_s_)};
     const render::KnobState knob{time_s, knob_m, lever_.knob_velocity(angles, joint_velocity)};
     // render (blending out a swapped renderer) -> stability
-    const auto render_parts = [&](render::Renderer& r, Vec2& controlled) {
-      const Vec2 force = r.render(knob);
-      const bool split = config_.stabilize_stiff_part_only && r.has_stiff_part();
-      controlled = split ? r.stiff_force_n() : force;
-      return force;
+    // Each renderer's force, the part the stability method controls, and its
+    // stiff part (walls, end stops), which may use the envelope's headroom.
+    struct Parts {
+      Vec2 force;
+      Vec2 controlled;
+      Vec2 stiff;
     };
-    Vec2 controlled{};
-    Vec2 rendered = render_parts(*renderer_, controlled);
+    const auto render_parts = [&](render::Renderer& r) {
+      Parts parts{};
+      parts.force = r.render(knob);
+      const bool has_stiff = r.has_stiff_part();
+      parts.stiff = has_stiff ? r.stiff_force_n() : Vec2{};
+      parts.controlled = config_.stabilize_stiff_part_only && has_stiff ? parts.stiff : parts.force;
+      return parts;
+    };
+    Parts parts = render_parts(*renderer_);
     if (blend_from_ != nullptr) {
       const double w = config_.swap_blend_s > 0.0
                            ? smoothstep((time_s - blend_start_s_) / config_.swap_blend_s)
                            : 1.0;
-      Vec2 old_controlled{};
-      const Vec2 old_rendered = render_parts(*blend_from_, old_controlled);
-      rendered = old_rendered * (1.0 - w) + rendered * w;
-      controlled = old_controlled * (1.0 - w) + controlled * w;
+      const Parts old = render_parts(*blend_from_);
+      parts.force = old.force * (1.0 - w) + parts.force * w;
+      parts.controlled = old.controlled * (1.0 - w) + parts.controlled * w;
+      parts.stiff = old.stiff * (1.0 - w) + parts.stiff * w;
       sample.flags |= kFlagSwapBlending;
       if (w >= 1.0) {
         retired_renderer_.store(blend_from_, std::memory_order_release);
@@ -331,6 +343,8 @@ void ControlLoop::tick(double time_s) noexcept {
         ++counters_.swaps;
       }
     }
+    const Vec2 rendered = parts.force;
+    const Vec2 controlled = parts.controlled;
     const Vec2 bypass = rendered - controlled;
     const stability::StabilityInput stability_input{
         knob, controlled, method_history_[static_cast<std::size_t>(command_delay_cycles_)],
@@ -351,8 +365,12 @@ void ControlLoop::tick(double time_s) noexcept {
     envelope_input.joint_velocity_rad_s = joint_velocity;
     envelope_input.knob_position_m = knob.position_m;
     envelope_input.knob_velocity_m_s = knob.velocity_m_s;
-    envelope_input.soft_force_n = bypass;
-    envelope_input.stiff_force_n = stabilized;
+    // With the method on the stiff part only, that part leaves it as
+    // `stabilized`; with the method on everything, the stiff part is taken as
+    // rendered and the method's change goes with the rest.
+    const bool split = config_.stabilize_stiff_part_only && renderer_->has_stiff_part();
+    envelope_input.stiff_force_n = split ? stabilized : parts.stiff;
+    envelope_input.soft_force_n = split ? bypass : stabilized - parts.stiff;
     envelope_input.gravity_torque_nm = gravity_compensation;
     const EnvelopeOutput out = envelope_.apply(envelope_input);
 
@@ -397,6 +415,7 @@ void ControlLoop::tick(double time_s) noexcept {
     // Not active, faulted or without fresh data: the only command ever
     // written is zero.
     write_zero();
+    envelope_.note_zero_written();
     counters_.last_commanded_force_n = {};
     if (std::isfinite(angles.theta1_rad) && std::isfinite(angles.theta2_rad)) {
       sample.knob_position_m = lever_.knob_coordinates(angles);

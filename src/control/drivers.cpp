@@ -1,7 +1,9 @@
 #include "control/drivers.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 
 namespace gearshift::control {
 namespace {
@@ -42,41 +44,76 @@ RunStats run_simulated_time(ControlLoop& loop, std::uint64_t cycles, CycleHook* 
   return stats;
 }
 
+WallClockDriver::WallClockDriver(ControlLoop& loop, Clock& clock, CycleHook* hook,
+                                 const DriverSettings& settings)
+    : loop_(loop),
+      clock_(clock),
+      hook_(hook),
+      settings_(settings),
+      period_ns_(std::max<Nanoseconds>(1, std::llround(loop.period_s() * 1e9))),
+      timing_(std::make_unique<CycleTiming>(period_ns_)) {}
+
 RunStats WallClockDriver::run(std::uint64_t cycles, const std::atomic<bool>* stop) {
   RunStats stats{};
-  const Nanoseconds period_ns = std::llround(loop_.period_s() * 1e9);
+  CycleTiming& timing = *timing_;
+  timing.clear();
+  const Nanoseconds period_ns = period_ns_;
   const Nanoseconds start = clock_.now();
   Nanoseconds deadline = start;
+  Nanoseconds previous_wake = start;
+  std::uint64_t overruns_in_a_row = 0;
   for (std::uint64_t cycle = 0; cycle < cycles; ++cycle) {
     if (stop_requested(stop)) {
       stats.stopped_early = true;
       break;
     }
+    // The first cycle starts at once; every later one woke from a sleep
+    // toward `deadline`.
+    const Nanoseconds wake = cycle == 0 ? start : clock_.now();
+    if (cycle > 0) {
+      timing.wakeup_latency.record(wake - deadline);
+      timing.period.record(wake - previous_wake);
+    }
+    previous_wake = wake;
+
     const double time_s = static_cast<double>(deadline - start) * 1e-9;
     loop_.tick(time_s);
     if (hook_ != nullptr) {
       hook_->after_cycle(cycle, time_s);
     }
     ++stats.cycles;
+    const Nanoseconds finished = clock_.now();
+    timing.tick_duration.record(finished - wake);
     if (hook_ != nullptr && hook_->finished()) {
       break;
     }
 
     deadline += period_ns;
-    const Nanoseconds finished = clock_.now();
     if (finished > deadline) {
       // Overrun: the cycle ended after its successor should have started.
       // Skip every deadline already in the past instead of running the
       // missed cycles back to back.
       const Nanoseconds missed = (finished - deadline) / period_ns + 1;
       deadline += missed * period_ns;
-      ++stats.overruns;
-      stats.missed_deadlines += static_cast<std::uint64_t>(missed);
+      ++timing.overruns;
+      timing.missed_deadlines += static_cast<std::uint64_t>(missed);
+      ++overruns_in_a_row;
+      timing.longest_overrun_run = std::max(timing.longest_overrun_run, overruns_in_a_row);
+      if (settings_.max_consecutive_overruns > 0 &&
+          overruns_in_a_row == static_cast<std::uint64_t>(settings_.max_consecutive_overruns)) {
+        // Zero torque now; the loop keeps writing zero while it is faulted.
+        loop_.trip(FaultCause::OverrunBurst);
+      }
+    } else {
+      overruns_in_a_row = 0;
     }
     clock_.sleep_until(deadline);
   }
+  stats.overruns = timing.overruns;
+  stats.missed_deadlines = timing.missed_deadlines;
   stats.sim_time_s = static_cast<double>(deadline - start) * 1e-9;
   stats.wall_time_s = static_cast<double>(clock_.now() - start) * 1e-9;
+  stats.timing = summarize(timing);
   return stats;
 }
 

@@ -101,9 +101,10 @@ EnvelopeOutput SafetyEnvelope::apply(const EnvelopeInput& in) noexcept {
     return out;
   }
   // A request far beyond what the drives may give is a runaway, not a wall.
+  // Only the soft part counts: a wall's or end stop's force grows with the
+  // penetration of a hand stronger than the budget, and is clamped.
   const Vec2 requested_torque =
-      lever_.joint_torque_from_knob_force(in.angles, in.soft_force_n + in.stiff_force_n) +
-      in.gravity_torque_nm;
+      lever_.joint_torque_from_knob_force(in.angles, in.soft_force_n) + in.gravity_torque_nm;
   if (std::abs(requested_torque.x) > limits_.torque_fault_factor * limits_.max_joint_torque_nm[0] ||
       std::abs(requested_torque.y) > limits_.torque_fault_factor * limits_.max_joint_torque_nm[1]) {
     out.fault = FaultCause::TorqueLimit;

@@ -46,9 +46,11 @@ struct SafetyLimits {
   // (OpenFFBoard keeps 20 % for end stops, haptics_anchors lesson 2).
   double stiff_headroom{0.2};
   std::array<double, device::kAxisCount> max_joint_torque_nm{};  // per joint
-  // A requested joint torque above this multiple of its limit is a fault
-  // (TorqueLimit), not a clamp (assumption: walls and end stops saturate at
-  // most a few times over, a runaway renderer goes far beyond).
+  // A joint torque requested by the soft part of the rendering above this
+  // multiple of its limit is a fault (TorqueLimit), not a clamp (assumption: a
+  // profile asks for at most the budget; a runaway goes far beyond). The stiff
+  // part is only clamped: a wall's force grows with the penetration of a hand
+  // stronger than the budget.
   double torque_fault_factor{4.0};
   // Torque slew rate per joint; 0 = no limit. The step to zero on a fault is
   // never limited.
@@ -104,6 +106,9 @@ class SafetyEnvelope {
   // from zero torque.
   void arm(double time_s) noexcept;
   void disarm() noexcept;
+  // The loop wrote zero this cycle without asking the envelope (a missed
+  // reading): the slew limit then ramps up again from zero.
+  void note_zero_written() noexcept { previous_torque_nm_ = {}; }
 
   EnvelopeOutput apply(const EnvelopeInput& input) noexcept;
 

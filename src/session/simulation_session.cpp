@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -11,9 +12,11 @@
 
 #include "control/drivers.hpp"
 #include "core/input_error.hpp"
+#include "device/fault_injector.hpp"
 #include "estimation/estimator_factory.hpp"
 #include "io/csv_logger.hpp"
 #include "io/device_preset.hpp"
+#include "io/fault_dump.hpp"
 #include "io/gearbox_loader.hpp"
 #include "kinematics/spherical_lever.hpp"
 #include "session/ripple_identification.hpp"
@@ -392,8 +395,9 @@ SimulationRig::SimulationRig(const sim::LeverModel& model, const SimulationOptio
   const std::string& ripple = options.ripple_compensation;
   config.ripple = make_ripple_compensator(
       model, ripple == "auto" ? (gearbox != nullptr ? "identify" : "off") : ripple, rate_hz);
+  injector_ = std::make_unique<device::FaultInjector>(*plant_);
   loop_ = std::make_unique<control::ControlLoop>(
-      *plant_, *renderer_, *stability_,
+      *injector_, *renderer_, *stability_,
       std::array<estimation::VelocityEstimator*, device::kAxisCount>{estimators_[0].get(),
                                                                      estimators_[1].get()},
       config, telemetry_.get());
@@ -409,6 +413,12 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   if (options.duration_s && (!std::isfinite(*options.duration_s) || *options.duration_s <= 0.0 ||
                              *options.duration_s > kMaxDurationS)) {
     throw InputError("--duration", "expected a duration in (0, 3600] seconds");
+  }
+  control::RealtimeSettings realtime_settings{};
+  realtime_settings.priority = options.realtime_priority;
+  realtime_settings.cpu = options.realtime_cpu;
+  if (options.realtime) {
+    control::validate(realtime_settings);  // before anything is written
   }
 
   std::optional<gearbox::GearboxProfile> profile;
@@ -479,7 +489,16 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   if (options.realtime) {
     control::SteadyClock clock;
     control::WallClockDriver driver(rig.loop(), clock, &hook);
-    stats = driver.run(cycles, stop);
+    // The driver runs on a thread made real-time; what it could not get is
+    // said once, from this thread, while the loop runs.
+    result.realtime_report = control::run_on_realtime_thread(
+        realtime_settings, [&] { stats = driver.run(cycles, stop); },
+        [](const control::RealtimeReport& report) {
+          for (const std::string& message : report.messages) {
+            std::fprintf(stderr, "gearshift: warning: %s\n", message.c_str());
+          }
+        });
+    result.timing = stats.timing;
   } else {
     stats = control::run_simulated_time(rig.loop(), cycles, &hook, stop);
   }
@@ -493,6 +512,15 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
       throw InputError("--log", "could not write '" + options.log_path + "'");
     }
     result.samples_logged = logger->samples_written();
+  }
+  // On a fault (a stop request included): the last cycles, for the post-mortem.
+  if (rig.loop().fault() != control::FaultCause::None && !options.fault_dump_path.empty()) {
+    io::write_fault_dump(options.fault_dump_path, rig.loop().fault(), rig.loop().fault_history(),
+                         {{"device", model.name},
+                          {"gearbox", profile ? profile->name : std::string("none")},
+                          {"seed", std::to_string(options.seed)},
+                          {"control_rate_hz", std::to_string(rate_hz)}});
+    result.fault_dump_path = options.fault_dump_path;
   }
 
   const control::LoopCounters& counters = rig.loop().counters();
@@ -525,6 +553,32 @@ namespace {
 
 nlohmann::json knob_json(Vec2 knob) { return {{"selection", knob.x}, {"engagement", knob.y}}; }
 
+nlohmann::json histogram_json(const control::HistogramSummary& h) {
+  return {{"samples", h.count}, {"min_us", h.min_us},    {"mean_us", h.mean_us},
+          {"p50_us", h.p50_us}, {"p99_us", h.p99_us},    {"p999_us", h.p999_us},
+          {"max_us", h.max_us}, {"overflow", h.overflow}};
+}
+
+nlohmann::json timing_json(const control::CycleTimingSummary& t) {
+  return {{"wakeup_latency", histogram_json(t.wakeup_latency)},
+          {"tick_duration", histogram_json(t.tick_duration)},
+          {"period", histogram_json(t.period)},
+          {"longest_overrun_run", t.longest_overrun_run}};
+}
+
+nlohmann::json realtime_json(const control::RealtimeReport& r) {
+  return {{"obtained",
+           {{"sched_fifo", r.sched_fifo},
+            {"priority", r.priority},
+            {"memory_locked", r.memory_locked},
+            {"cpu", r.cpu},
+            {"prefaulted_stack_bytes", r.prefaulted_stack_bytes}}},
+          {"complete", r.complete()},
+          {"messages", r.messages},
+          {"kernel", r.kernel},
+          {"preempt_rt", r.preempt_rt_kernel}};
+}
+
 }  // namespace
 
 nlohmann::json to_json(const SimulationResult& r) {
@@ -556,6 +610,8 @@ nlohmann::json to_json(const SimulationResult& r) {
           {"realtime_factor", r.realtime_factor},
           {"overruns", r.overruns},
           {"missed_deadlines", r.missed_deadlines},
+          {"timing", r.realtime ? timing_json(r.timing) : json(nullptr)},
+          {"realtime", r.realtime ? realtime_json(r.realtime_report) : json(nullptr)},
           {"telemetry_dropped", r.telemetry_dropped},
           {"samples_logged", r.samples_logged},
           {"max_knob_force_n", r.max_knob_force_n},
@@ -564,6 +620,7 @@ nlohmann::json to_json(const SimulationResult& r) {
           {"fault", r.fault},
           {"stopped_early", r.stopped_early},
           {"log", r.log_path.empty() ? json(nullptr) : json(r.log_path)},
+          {"fault_dump", r.fault_dump_path.empty() ? json(nullptr) : json(r.fault_dump_path)},
           {"gearbox", r.gearbox.empty() ? json(nullptr) : json(r.gearbox)},
           {"gears_reached", r.gears_reached},
           {"peak_engagement_force_n", peaks},

@@ -14,7 +14,10 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "control/control_loop.hpp"
+#include "control/realtime.hpp"
 #include "control/telemetry.hpp"
+#include "control/timing_stats.hpp"
+#include "device/fault_injector.hpp"
 #include "estimation/velocity_estimator.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "render/gearbox_renderer.hpp"
@@ -36,8 +39,15 @@ struct SimulationOptions {
   std::string grip{"relaxed"};
   std::uint64_t seed{1};
   std::string log_path;  // empty = no CSV log
+  // Where the last cycles go when a fault latches (io/fault_dump.hpp);
+  // empty = no dump.
+  std::string fault_dump_path;
   bool realtime{false};  // wall clock with absolute deadlines
-  std::string gearbox;   // profile name or TOML path; empty = spring-wall demo renderer
+  // With realtime: the control thread's SCHED_FIFO priority (1..99) and the
+  // CPU it is pinned to (-1: any); control/realtime.hpp.
+  int realtime_priority{80};
+  int realtime_cpu{-1};
+  std::string gearbox;  // profile name or TOML path; empty = spring-wall demo renderer
   // Stability method per knob axis (stability/method_factory.hpp grammar);
   // the per-axis fields override `stability` when not empty.
   std::string stability{"none"};
@@ -110,6 +120,9 @@ class SimulationRig {
   stability::AxisStabilityFilter& stability() noexcept { return *stability_; }
   render::Renderer& renderer() noexcept { return *renderer_; }
   control::TelemetryRing& telemetry() noexcept { return *telemetry_; }
+  // Between the plant and the loop: arms bus and drive faults for tests and
+  // the dashboard's test hook (device/fault_injector.hpp).
+  device::FaultInjector& fault_injector() noexcept { return *injector_; }
   double period_s() const noexcept { return period_s_; }
 
   // One cycle as the simulated-time driver runs it: tick, then physics.
@@ -130,6 +143,7 @@ class SimulationRig {
   std::unique_ptr<stability::AxisStabilityFilter> stability_;
   std::array<std::unique_ptr<estimation::VelocityEstimator>, device::kAxisCount> estimators_;
   std::unique_ptr<control::TelemetryRing> telemetry_;
+  std::unique_ptr<device::FaultInjector> injector_;
   std::unique_ptr<control::ControlLoop> loop_;
 };
 
@@ -163,6 +177,10 @@ struct SimulationResult {
   double realtime_factor{0.0};
   std::uint64_t overruns{0};
   std::uint64_t missed_deadlines{0};
+  // Wall clock only: the cycle timing figures, and what the control thread
+  // obtained of its real-time settings.
+  control::CycleTimingSummary timing{};
+  control::RealtimeReport realtime_report{};
   std::uint64_t telemetry_dropped{0};
   std::uint64_t samples_logged{0};
   double max_knob_force_n{0.0};      // largest commanded knob force
@@ -171,6 +189,7 @@ struct SimulationResult {
   std::string fault{"none"};
   bool stopped_early{false};
   std::string log_path;
+  std::string fault_dump_path;  // written (a fault latched), else empty
   std::vector<StepSummary> steps;
   std::string gearbox;                            // profile name, empty without one
   std::vector<std::string> gears_reached;         // gears in the order they became engaged

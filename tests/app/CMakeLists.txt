@@ -2,7 +2,7 @@
 # deterministic logs).
 gearshift_test(gearshift_cli_tests
   SOURCES cli_test.cpp
-  LIBS gearshift_core nlohmann_json::nlohmann_json)
+  LIBS gearshift_io nlohmann_json::nlohmann_json)
 add_dependencies(gearshift_cli_tests gearshift)
 target_compile_definitions(gearshift_cli_tests PRIVATE
   GEARSHIFT_CLI_PATH="$<TARGET_FILE:gearshift>")

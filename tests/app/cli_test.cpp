@@ -17,6 +17,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "control/fault.hpp"
+#include "io/fault_dump.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -42,8 +45,10 @@ fs::path scratch_dir() {
   return dir;
 }
 
-// Starts the CLI with stdout/stderr in files; optionally sends SIGINT after a delay.
-CliResult run_cli(const std::vector<std::string>& args, double sigint_after_s = -1.0) {
+// Starts the CLI with stdout/stderr in files; optionally sends a signal (SIGINT
+// unless told otherwise) after a delay.
+CliResult run_cli(const std::vector<std::string>& args, double sigint_after_s = -1.0,
+                  int signal_number = SIGINT) {
   const fs::path dir = scratch_dir();
   const fs::path out_path = dir / "stdout.txt";
   const fs::path err_path = dir / "stderr.txt";
@@ -66,7 +71,7 @@ CliResult run_cli(const std::vector<std::string>& args, double sigint_after_s = 
   }
   if (sigint_after_s >= 0.0) {
     std::this_thread::sleep_for(std::chrono::duration<double>(sigint_after_s));
-    ::kill(pid, SIGINT);
+    ::kill(pid, signal_number);
   }
   int wait_status = 0;
   ::waitpid(pid, &wait_status, 0);
@@ -328,6 +333,34 @@ TEST(Cli, SigintStopsWithZeroTorqueAndAFlushedLog) {
   const long ticks = std::strtol(r.out.c_str() + ticks_at + 9, nullptr, 10);
   EXPECT_GT(ticks, 100);
   EXPECT_EQ(line_count(text), ticks + 1);
+}
+
+TEST(Cli, SigtermStopsWithZeroTorqueAFlushedLogAndAFaultDumpThatParses) {
+  const fs::path log = scratch_dir() / "terminated.csv";
+  const fs::path dump = scratch_dir() / "terminated.csv.fault.csv";
+  fs::remove(dump);
+  const CliResult r =
+      run_cli({"simulate", "--realtime", "--duration", "30", "--json", "--log", log.string()},
+              /*sigint_after_s=*/0.6, SIGTERM);
+  EXPECT_EQ(r.status, 130) << r.err;
+  ASSERT_TRUE(fs::exists(log));
+  EXPECT_FALSE(fs::exists(log.string() + ".partial"));
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["fault"], "stop_requested");
+  EXPECT_EQ(j["fault_dump"], dump.string());
+  ASSERT_TRUE(fs::exists(dump));
+  const gearshift::io::FaultDump parsed = gearshift::io::read_fault_dump(dump.string());
+  EXPECT_EQ(parsed.cause, gearshift::control::FaultCause::StopRequested);
+  EXPECT_GT(parsed.rows.size(), 100U);
+}
+
+TEST(Cli, FaultDumpNoneWritesNoDump) {
+  const CliResult r =
+      run_cli({"simulate", "--realtime", "--duration", "30", "--json", "--fault-dump", "none"},
+              /*sigint_after_s=*/0.4);
+  EXPECT_EQ(r.status, 130) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["fault_dump"].is_null());
 }
 
 // ------------------------------------------------------------- stability

@@ -40,6 +40,12 @@ void* counted_allocate_aligned(std::size_t size, std::align_val_t alignment) {
   throw std::bad_alloc();
 }
 
+// Out of line on purpose: when GCC inlines a replaced operator delete into a
+// caller whose pointer came from operator new, it sees std::free() on the
+// result of operator new and reports -Wmismatched-new-delete (GCC 12, -O1
+// with -fsanitize=thread), although both sides are the replacements below.
+[[gnu::noinline]] void release(void* p) noexcept { std::free(p); }
+
 // Scope in which every allocation on any thread is counted.
 class CountAllocations {
  public:
@@ -75,23 +81,26 @@ void* operator new(std::size_t size, std::align_val_t a) {
 void* operator new[](std::size_t size, std::align_val_t a) {
   return counted_allocate_aligned(size, a);
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept { release(p); }
+void operator delete[](void* p) noexcept { release(p); }
+void operator delete(void* p, std::size_t) noexcept { release(p); }
+void operator delete[](void* p, std::size_t) noexcept { release(p); }
+void operator delete(void* p, std::align_val_t) noexcept { release(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { release(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release(p); }
 
 namespace gearshift {
 namespace {
 
 TEST(TickAllocation, CounterSeesAnAllocation) {
-  // Guards the test itself: the counter must notice a real allocation.
+  // Guards the test itself: the counter must notice a real allocation. An
+  // explicit call of the allocation function, not a new-expression: the
+  // compiler may omit the allocation of a new-expression whose result is not
+  // needed ([expr.new]/14), and GCC 12 does for `delete new int` at -O1 (TSan).
   const CountAllocations counter;
-  auto* p = new int(3);
-  delete p;
+  void* const p = ::operator new(sizeof(int));
+  ::operator delete(p);
   EXPECT_GE(counter.count(), 1);
 }
 

@@ -291,7 +291,8 @@ TEST_F(LoopFixture, PublishedLimitsAreTakenAtTheNextCycle) {
   lower.max_knob_force_n = 40.0;
   loop.publish_limits(lower);
   loop.tick(0.001);
-  EXPECT_NEAR(loop.counters().last_commanded_force_n.y, 40.0, 1e-9);
+  // The scripted renderer has no stiff part: its force gets the soft share.
+  EXPECT_NEAR(loop.counters().last_commanded_force_n.y, (1.0 - lower.stiff_headroom) * 40.0, 1e-9);
 }
 
 TEST_F(LoopFixture, ARendererSwapBlendsTheForceOverTheBlendTimeAndRetiresTheOldRenderer) {

@@ -1,5 +1,8 @@
 #include "control/drivers.hpp"
 
+#include <algorithm>
+#include <cstddef>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -127,6 +130,201 @@ TEST_F(DriverFixture, AFinishedHookEndsTheRunNormallyAfterItsCycle) {
   const RunStats stats = run_simulated_time(loop, 1000, &hook, nullptr);
   EXPECT_FALSE(stats.stopped_early);
   EXPECT_EQ(stats.cycles, 100U);
+}
+
+// A clock that wakes late by a scripted amount and whose cycles take a
+// scripted time: the timing figures must be exactly what it dictates.
+class ScriptedClock final : public Clock {
+ public:
+  Nanoseconds now() noexcept override { return now_; }
+  void sleep_until(Nanoseconds deadline) noexcept override {
+    const Nanoseconds late = wake_late_ns(sleeps_++);
+    now_ = std::max(now_, deadline + late);
+  }
+  void advance(Nanoseconds dt) noexcept { now_ += dt; }
+  // Late wake-up after the n-th sleep (the wake of cycle n + 1).
+  static Nanoseconds wake_late_ns(std::uint64_t n) noexcept {
+    return static_cast<Nanoseconds>((n + 1) % 7) * 10'000;  // 0..60 us
+  }
+
+ private:
+  Nanoseconds now_{0};
+  std::uint64_t sleeps_{0};
+};
+
+TEST_F(DriverFixture, WallClockTimingFiguresAreExactlyWhatTheClockDictates) {
+  constexpr Nanoseconds kWorkNs = 300'000;  // every cycle's work
+  constexpr std::uint64_t kCycles = 200;
+  ScriptedClock clock;
+  class Work final : public CycleHook {
+   public:
+    explicit Work(ScriptedClock& c) : clock_(c) {}
+    void after_cycle(std::uint64_t /*cycle*/, double /*time_s*/) noexcept override {
+      clock_.advance(kWorkNs);
+    }
+
+   private:
+    ScriptedClock& clock_;
+  } hook(clock);
+  WallClockDriver driver(loop, clock, &hook);
+  const RunStats stats = driver.run(kCycles, nullptr);
+  ASSERT_EQ(stats.cycles, kCycles);
+  EXPECT_EQ(stats.overruns, 0U);
+
+  // What the script implies, cycle by cycle.
+  std::vector<Nanoseconds> latencies;
+  std::vector<Nanoseconds> periods;
+  Nanoseconds previous_late = 0;
+  for (std::uint64_t cycle = 1; cycle < kCycles; ++cycle) {
+    const Nanoseconds late = ScriptedClock::wake_late_ns(cycle - 1);
+    latencies.push_back(late);
+    periods.push_back(kPeriodNs + late - previous_late);
+    previous_late = late;
+  }
+  const CycleTiming& timing = driver.timing();
+  EXPECT_EQ(timing.wakeup_latency.count(), kCycles - 1);
+  EXPECT_EQ(timing.wakeup_latency.max_ns(), *std::max_element(latencies.begin(), latencies.end()));
+  EXPECT_EQ(timing.wakeup_latency.min_ns(), 0);
+  double latency_sum = 0.0;
+  for (const Nanoseconds l : latencies) {
+    latency_sum += static_cast<double>(l);
+  }
+  EXPECT_DOUBLE_EQ(timing.wakeup_latency.mean_ns(),
+                   latency_sum / static_cast<double>(latencies.size()));
+  for (const Nanoseconds late_us : {0, 10, 20, 30, 40, 50, 60}) {
+    const auto expected =
+        static_cast<std::uint64_t>(std::count(latencies.begin(), latencies.end(), late_us * 1000));
+    EXPECT_EQ(timing.wakeup_latency.bin(static_cast<std::size_t>(late_us)), expected) << late_us;
+  }
+
+  EXPECT_EQ(timing.tick_duration.count(), kCycles);
+  EXPECT_EQ(timing.tick_duration.min_ns(), kWorkNs);
+  EXPECT_EQ(timing.tick_duration.max_ns(), kWorkNs);
+
+  EXPECT_EQ(timing.period.count(), kCycles - 1);
+  EXPECT_EQ(timing.period.min_ns(), *std::min_element(periods.begin(), periods.end()));
+  EXPECT_EQ(timing.period.max_ns(), *std::max_element(periods.begin(), periods.end()));
+
+  // The run's summary carries the same figures in microseconds.
+  EXPECT_DOUBLE_EQ(stats.timing.wakeup_latency.max_us, 60.0);
+  EXPECT_DOUBLE_EQ(stats.timing.tick_duration.p50_us, 300.0);
+  EXPECT_EQ(stats.timing.wakeup_latency.count, kCycles - 1);
+}
+
+TEST_F(DriverFixture, SimulatedTimeLeavesTheTimingFiguresEmpty) {
+  const RunStats stats = run_simulated_time(loop, 50, nullptr, nullptr);
+  EXPECT_EQ(stats.timing.wakeup_latency.count, 0U);
+  EXPECT_EQ(stats.timing.tick_duration.count, 0U);
+}
+
+// A loop that is active and commands a force, so a trip is visible as the
+// torque going to zero.
+struct ActiveDriverFixture : ::testing::Test {
+  FakeDevice device;
+  ScriptedRenderer renderer;
+  stability::NoStabilityFilter stability;
+  estimation::BackwardDifference e1;
+  estimation::BackwardDifference e2;
+  ControlLoop loop{device, renderer, stability, {&e1, &e2}, config(), nullptr};
+
+  static ControlConfig config() {
+    ControlConfig c{};
+    c.rate_hz = 1000.0;
+    c.limits.max_joint_torque_nm = {40.0, 40.0};
+    c.limits.ramp_in_s = 0.0;
+    c.limits.soft_start_radius_m = 10.0;
+    return c;
+  }
+  void SetUp() override {
+    renderer.force = {0.0, 20.0};
+    ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  }
+  static bool is_zero(const device::TorqueCommand& c) {
+    return c.joint_torque_nm[0] == 0.0 && c.joint_torque_nm[1] == 0.0;
+  }
+};
+
+// Makes the cycles listed overrun (each takes 1.5 periods) and notes how
+// many commands the device had received after every cycle.
+class OverrunningHook final : public CycleHook {
+ public:
+  OverrunningHook(FakeClock& clock, const FakeDevice& device, std::vector<std::uint64_t> slow)
+      : clock_(clock), device_(device), slow_(std::move(slow)) {
+    writes_after_cycle.reserve(1000);
+  }
+  void after_cycle(std::uint64_t cycle, double /*time_s*/) noexcept override {
+    if (std::find(slow_.begin(), slow_.end(), cycle) != slow_.end()) {
+      clock_.advance(kPeriodNs + kPeriodNs / 2);
+    }
+    writes_after_cycle.push_back(device_.writes.size());
+  }
+  std::vector<std::size_t> writes_after_cycle;
+
+ private:
+  FakeClock& clock_;
+  const FakeDevice& device_;
+  std::vector<std::uint64_t> slow_;
+};
+
+std::vector<std::uint64_t> cycles_from(std::uint64_t first, int count) {
+  std::vector<std::uint64_t> out;
+  for (int i = 0; i < count; ++i) {
+    out.push_back(first + static_cast<std::uint64_t>(i));
+  }
+  return out;
+}
+
+TEST_F(ActiveDriverFixture, ConsecutiveOverrunsUpToTheLimitTripOverrunBurstAndZeroTheTorque) {
+  constexpr int kLimit = 5;
+  FakeClock clock(0);
+  OverrunningHook hook(clock, device, cycles_from(20, kLimit));
+  WallClockDriver driver(loop, clock, &hook, DriverSettings{kLimit});
+  const RunStats stats = driver.run(60, nullptr);
+
+  EXPECT_EQ(stats.cycles, 60U);  // the driver keeps running after the trip
+  EXPECT_EQ(stats.overruns, static_cast<std::uint64_t>(kLimit));
+  EXPECT_EQ(driver.timing().longest_overrun_run, static_cast<std::uint64_t>(kLimit));
+  EXPECT_EQ(loop.state(), LifecycleState::Fault);
+  EXPECT_EQ(loop.fault(), FaultCause::OverrunBurst);
+
+  // Force was commanded up to and including the last overrunning cycle ...
+  const std::size_t tripped_after = hook.writes_after_cycle[20 + kLimit - 1];
+  ASSERT_GT(tripped_after, 0U);
+  EXPECT_FALSE(is_zero(device.writes[tripped_after - 1]));
+  EXPECT_FALSE(is_zero(device.writes[hook.writes_after_cycle[19] - 1]));
+  // ... and every command from the trip on is zero.
+  ASSERT_GT(device.writes.size(), tripped_after);
+  for (std::size_t i = tripped_after; i < device.writes.size(); ++i) {
+    EXPECT_TRUE(is_zero(device.writes[i])) << i;
+  }
+}
+
+TEST_F(ActiveDriverFixture, OneOverrunFewerThanTheLimitDoesNotTrip) {
+  constexpr int kLimit = 5;
+  FakeClock clock(0);
+  // Two bursts of limit - 1, one on-time cycle between them.
+  std::vector<std::uint64_t> slow = cycles_from(20, kLimit - 1);
+  const std::vector<std::uint64_t> second = cycles_from(20 + kLimit, kLimit - 1);
+  slow.insert(slow.end(), second.begin(), second.end());
+  OverrunningHook hook(clock, device, slow);
+  WallClockDriver driver(loop, clock, &hook, DriverSettings{kLimit});
+  const RunStats stats = driver.run(60, nullptr);
+
+  EXPECT_EQ(stats.overruns, static_cast<std::uint64_t>(2 * (kLimit - 1)));
+  EXPECT_EQ(driver.timing().longest_overrun_run, static_cast<std::uint64_t>(kLimit - 1));
+  EXPECT_EQ(loop.state(), LifecycleState::Active);
+  EXPECT_EQ(loop.fault(), FaultCause::None);
+  EXPECT_FALSE(is_zero(device.writes.back()));
+}
+
+TEST_F(ActiveDriverFixture, AZeroOverrunLimitNeverTrips) {
+  FakeClock clock(0);
+  OverrunningHook hook(clock, device, cycles_from(5, 30));
+  WallClockDriver driver(loop, clock, &hook, DriverSettings{0});
+  const RunStats stats = driver.run(50, nullptr);
+  EXPECT_EQ(stats.overruns, 30U);
+  EXPECT_EQ(loop.fault(), FaultCause::None);
+  EXPECT_EQ(loop.state(), LifecycleState::Active);
 }
 
 }  // namespace

@@ -162,10 +162,15 @@ TEST(SafetyEnvelope, RequestFarBeyondTheDrivesIsATorqueLimitFaultNotAClamp) {
   SafetyEnvelope envelope(kLever, l);
   envelope.arm(0.0);
   // 30 N m limit, lever radius 0.2 m: 150 N is 1x, 700 N is over 4x.
-  EXPECT_EQ(envelope.apply(at(1.0, {}, {0.0, 150.0})).fault, FaultCause::None);
-  const EnvelopeOutput out = envelope.apply(at(1.0, {}, {0.0, 700.0}));
+  EnvelopeInput in = at(1.0, {}, {});
+  in.soft_force_n = {0.0, 150.0};
+  EXPECT_EQ(envelope.apply(in).fault, FaultCause::None);
+  in.soft_force_n = {0.0, 700.0};
+  const EnvelopeOutput out = envelope.apply(in);
   EXPECT_EQ(out.fault, FaultCause::TorqueLimit);
   EXPECT_EQ(torque_of(out), Vec2{});
+  // A wall pressed far in by a strong hand is clamped, not a fault.
+  EXPECT_EQ(envelope.apply(at(1.0, {}, {0.0, 700.0})).fault, FaultCause::None);
 }
 
 TEST(SafetyEnvelope, VelocityLimiterOnlyEverTakesForceAway) {
