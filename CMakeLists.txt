@@ -13,6 +13,8 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Release flags" FORCE)
 
 option(GEARSHIFT_WERROR "Treat compiler warnings as errors" ON)
 option(GEARSHIFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# ThreadSanitizer cannot be combined with AddressSanitizer, hence its own option and build tree.
+option(GEARSHIFT_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(GEARSHIFT_BUILD_TESTS "Build the test suite" ON)
 option(GEARSHIFT_BUILD_BENCH "Build the benchmarks" ON)
 
@@ -34,6 +36,19 @@ if(GEARSHIFT_SANITIZE)
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(gearshift_options INTERFACE -fsanitize=address,undefined)
 endif()
+if(GEARSHIFT_SANITIZE_THREAD)
+  if(GEARSHIFT_SANITIZE)
+    message(FATAL_ERROR "GEARSHIFT_SANITIZE_THREAD and GEARSHIFT_SANITIZE exclude each other: "
+                        "ThreadSanitizer cannot run with AddressSanitizer; use two build trees")
+  endif()
+  # -Wno-maybe-uninitialized: at -O1 with TSan's instrumentation GCC 12 raises false
+  # "may be used uninitialized" warnings on the payload of an empty std::optional
+  # (GCC PR 80635, src/session/ripple_identification.cpp); the release and ASan builds
+  # still enforce the warning with -Werror.
+  target_compile_options(gearshift_options INTERFACE
+    -fsanitize=thread -fno-omit-frame-pointer -Wno-maybe-uninitialized)
+  target_link_options(gearshift_options INTERFACE -fsanitize=thread)
+endif()
 target_include_directories(gearshift_options INTERFACE ${PROJECT_SOURCE_DIR}/src)
 
 add_subdirectory(src)
@@ -45,7 +60,7 @@ if(GEARSHIFT_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-if(GEARSHIFT_BUILD_BENCH AND NOT GEARSHIFT_SANITIZE)
+if(GEARSHIFT_BUILD_BENCH AND NOT GEARSHIFT_SANITIZE AND NOT GEARSHIFT_SANITIZE_THREAD)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()

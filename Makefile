@@ -29,12 +29,21 @@ test-release: build
 test-asan: asan
 	@ctest --preset asan -j $(JOBS)
 
+# ThreadSanitizer needs its own tree (it cannot be combined with ASan).
+.PHONY: tsan test-tsan
+tsan: deps
+	@cmake --preset tsan >/dev/null
+	@cmake --build --preset tsan -j $(JOBS)
+
+test-tsan: tsan
+	@ctest --preset tsan -j $(JOBS)
+
 check-format:
 	@bash scripts/check-format.sh
 
-# Every test, optimized and again under AddressSanitizer + UBSan, plus the
-# formatting and clang-tidy checks.
-test: check-format test-release lint test-asan
+# Every test, optimized, again under AddressSanitizer + UBSan and again under
+# ThreadSanitizer, plus the formatting and clang-tidy checks.
+test: check-format test-release lint test-asan test-tsan
 
 demo: build
 	@mkdir -p out
@@ -56,4 +65,4 @@ lint: build
 	@echo "lint: clang-tidy clean"
 
 clean:
-	@rm -rf build build-debug build-asan out
+	@rm -rf build build-debug build-asan build-tsan out

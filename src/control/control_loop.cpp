@@ -154,7 +154,8 @@ render::Renderer* ControlLoop::take_retired_renderer() noexcept {
 
 std::vector<TelemetrySample> ControlLoop::fault_history() const {
   std::vector<TelemetrySample> out;
-  if (!history_frozen_.load(std::memory_order_acquire)) {
+  if (reset_requested_.load(std::memory_order_acquire) ||
+      !history_frozen_.load(std::memory_order_acquire)) {
     return out;
   }
   out.reserve(history_count_);
@@ -195,7 +196,8 @@ void ControlLoop::take_requests(double time_s) noexcept {
   if (trip_cause != FaultCause::None) {
     latch(trip_cause);
   }
-  switch (pending_request_.exchange(kRequestNone)) {
+  const std::uint8_t request = pending_request_.exchange(kRequestNone);
+  switch (request) {
     case kRequestEnable:
       enable(time_s);
       break;
@@ -207,6 +209,11 @@ void ControlLoop::take_requests(double time_s) noexcept {
       break;
     default:
       break;
+  }
+  if (request != kRequestNone) {
+    // Whatever was taken (a later request may have replaced a reset), the
+    // history is consistent again.
+    reset_requested_.store(false, std::memory_order_release);
   }
   SafetyLimits limits{};
   if (limits_update_.take(limits)) {

@@ -119,7 +119,12 @@ class ControlLoop {
   // From another thread, taken at the next cycle boundary.
   void request_enable() noexcept { pending_request_.store(kRequestEnable); }
   void request_disable() noexcept { pending_request_.store(kRequestDisable); }
-  void request_reset() noexcept { pending_request_.store(kRequestReset); }
+  void request_reset() noexcept {
+    // Until the tick has taken it, fault_history() answers empty: the reset
+    // clears the history the other thread might be reading.
+    reset_requested_.store(true, std::memory_order_release);
+    pending_request_.store(kRequestReset);
+  }
   void request_trip(FaultCause cause) noexcept {
     pending_trip_.store(static_cast<std::uint8_t>(cause));
   }
@@ -137,7 +142,9 @@ class ControlLoop {
   LifecycleState state() const noexcept { return state_.load(std::memory_order_acquire); }
   FaultCause fault() const noexcept { return fault_.load(std::memory_order_acquire); }
   // The cycles up to and including the one that faulted, oldest first; empty
-  // unless a fault is latched (the history is frozen then).
+  // unless a fault is latched (the history is frozen then) and no reset is
+  // pending. A direct reset() on the ticking thread must not run while
+  // another thread may be reading it (request_reset() is the safe way).
   std::vector<TelemetrySample> fault_history() const;
 
   const LoopCounters& counters() const noexcept { return counters_; }
@@ -193,6 +200,7 @@ class ControlLoop {
   std::size_t history_next_{0};
   std::size_t history_count_{0};
   std::atomic<bool> history_frozen_{false};
+  std::atomic<bool> reset_requested_{false};
 };
 
 }  // namespace gearshift::control

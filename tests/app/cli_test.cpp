@@ -1,9 +1,11 @@
 // End-to-end tests of the gearshift binary: exit statuses, one-line errors,
 // JSON output, deterministic logs, clean stop on SIGINT.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -46,9 +48,11 @@ fs::path scratch_dir() {
 }
 
 // Starts the CLI with stdout/stderr in files; optionally sends a signal (SIGINT
-// unless told otherwise) after a delay.
+// unless told otherwise) after a delay. With `wait_for_log`, the delay starts
+// once that log (still LOG.partial while the run lasts) holds 200 rows, so a
+// slow start (sanitizer builds, a loaded machine) cannot starve the run.
 CliResult run_cli(const std::vector<std::string>& args, double sigint_after_s = -1.0,
-                  int signal_number = SIGINT) {
+                  int signal_number = SIGINT, const fs::path& wait_for_log = {}) {
   const fs::path dir = scratch_dir();
   const fs::path out_path = dir / "stdout.txt";
   const fs::path err_path = dir / "stderr.txt";
@@ -70,6 +74,19 @@ CliResult run_cli(const std::vector<std::string>& args, double sigint_after_s = 
     ::_exit(127);
   }
   if (sigint_after_s >= 0.0) {
+    if (!wait_for_log.empty()) {
+      const fs::path partial = wait_for_log.string() + ".partial";
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+      while (std::chrono::steady_clock::now() < give_up) {
+        std::ifstream in(partial);
+        const std::string text((std::istreambuf_iterator<char>(in)),
+                               std::istreambuf_iterator<char>());
+        if (std::count(text.begin(), text.end(), '\n') > 200) {
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
     std::this_thread::sleep_for(std::chrono::duration<double>(sigint_after_s));
     ::kill(pid, signal_number);
   }
@@ -320,7 +337,7 @@ TEST(Cli, SigintStopsWithZeroTorqueAndAFlushedLog) {
   const fs::path log = scratch_dir() / "interrupted.csv";
   const CliResult r =
       run_cli({"simulate", "--realtime", "--duration", "30", "--json", "--log", log.string()},
-              /*sigint_after_s=*/0.6);
+              /*sigint_after_s=*/0.1, SIGINT, log);
   EXPECT_EQ(r.status, 130) << r.err;
   ASSERT_TRUE(fs::exists(log));
   EXPECT_FALSE(fs::exists(log.string() + ".partial"));
@@ -341,7 +358,7 @@ TEST(Cli, SigtermStopsWithZeroTorqueAFlushedLogAndAFaultDumpThatParses) {
   fs::remove(dump);
   const CliResult r =
       run_cli({"simulate", "--realtime", "--duration", "30", "--json", "--log", log.string()},
-              /*sigint_after_s=*/0.6, SIGTERM);
+              /*sigint_after_s=*/0.1, SIGTERM, log);
   EXPECT_EQ(r.status, 130) << r.err;
   ASSERT_TRUE(fs::exists(log));
   EXPECT_FALSE(fs::exists(log.string() + ".partial"));

@@ -1,9 +1,11 @@
 #include "control/control_loop.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -406,6 +408,74 @@ TEST_F(LoopFixture, EveryTickLeavesOneTelemetrySampleAndFullRingCountsDrops) {
   TelemetrySample second{};
   ASSERT_TRUE(ring.try_pop(second));
   EXPECT_EQ(second.tick, 1U);
+}
+
+// One thread ticks; another uses every cross-thread call the header offers
+// (swaps, limits, trips, resets, the fault history). Under ThreadSanitizer
+// (make test-tsan) this is the race check; everywhere it checks that the
+// requests take effect and every fault's history ends with its fault.
+TEST(ControlLoopThreads, RequestsFromAnotherThreadNeverRaceTheTick) {
+  FakeDevice device;
+  ScriptedRenderer a;
+  ScriptedRenderer b;
+  a.force = {1.0, 2.0};
+  b.force = {-1.0, 0.5};
+  stability::NoStabilityFilter stability;
+  estimation::BackwardDifference e1;
+  estimation::BackwardDifference e2;
+  TelemetryRing ring;
+  ControlConfig config{};
+  config.swap_blend_s = 0.005;
+  config.limits.max_joint_torque_nm = {10.0, 10.0};
+  config.limits.soft_start_radius_m = 10.0;
+  ControlLoop loop(device, a, stability, {&e1, &e2}, config, &ring);
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  std::atomic<bool> done{false};
+  std::atomic<bool> enough{false};  // the other thread has done what it came for
+  std::thread control([&] {
+    // Bounded, but long enough for the other thread on any scheduling.
+    for (int k = 1; k < 5000000 && !enough.load(); ++k) {
+      loop.tick(0.001 * k);
+      TelemetrySample sample{};
+      while (ring.try_pop(sample)) {
+      }
+    }
+    done.store(true);
+  });
+  render::Renderer* spare = &b;
+  long swaps = 0;
+  long resets = 0;
+  long bad_histories = 0;
+  while (!done.load()) {
+    loop.publish_limits(config.limits);
+    if (spare != nullptr && loop.request_renderer_swap(spare)) {
+      spare = nullptr;
+      ++swaps;
+    }
+    if (render::Renderer* retired = loop.take_retired_renderer()) {
+      spare = retired;
+    }
+    if ((swaps & 7) == 3 && loop.fault() == FaultCause::None) {
+      loop.request_trip(FaultCause::ExternalFault);
+    }
+    if (loop.state() == LifecycleState::Fault) {
+      const std::vector<TelemetrySample> history = loop.fault_history();
+      if (!history.empty() && history.back().fault == 0) {
+        ++bad_histories;  // a frozen history must end with its fault
+      }
+      loop.request_reset();
+      ++resets;
+      (void)loop.fault_history();  // empty until the tick takes the reset
+    }
+    if (swaps >= 20 && resets >= 3) {
+      enough.store(true);
+    }
+    std::this_thread::yield();
+  }
+  control.join();
+  EXPECT_GE(swaps, 20);
+  EXPECT_GE(resets, 3);
+  EXPECT_EQ(bad_histories, 0);
 }
 
 }  // namespace

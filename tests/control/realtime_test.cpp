@@ -155,8 +155,10 @@ void* prefault_more_than_the_stack(void* out) {
 }
 
 TEST(RealtimeReport, APreFaultLargerThanTheStackIsCutToWhatIsLeftAndSaidSo) {
-  // A 512 KiB stack asked to pre-fault 4 MiB must not overflow.
-  constexpr std::size_t kStackBytes = 512 * 1024;
+  // A 1.5 MiB stack asked to pre-fault 4 MiB must not overflow. 1.5 MiB:
+  // above ThreadSanitizer's ~770 KiB at the top of every thread stack, below
+  // the 2 MiB from which glibc hands out a cached 8 MiB stack instead.
+  constexpr std::size_t kStackBytes = std::size_t{1536} * 1024;
   pthread_attr_t attr;
   ASSERT_EQ(pthread_attr_init(&attr), 0);
   ASSERT_EQ(pthread_attr_setstacksize(&attr, kStackBytes), 0);

@@ -34,14 +34,14 @@ namespace {
 std::atomic<bool> g_watching{false};
 std::atomic<long> g_blocking_calls{0};
 
-void note_call() {
+[[maybe_unused]] void note_call() {
   if (g_watching.load(std::memory_order_relaxed)) {
     g_blocking_calls.fetch_add(1, std::memory_order_relaxed);
   }
 }
 
 template <typename Function>
-Function next_symbol(const char* name) {
+[[maybe_unused]] Function next_symbol(const char* name) {
   return reinterpret_cast<Function>(dlsym(RTLD_NEXT, name));
 }
 

@@ -24,6 +24,7 @@
 #include "device/fault_injector.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
+#include "randomized_budget.hpp"
 #include "render/gearbox_renderer.hpp"
 #include "session/simulation_session.hpp"
 #include "sim/hand.hpp"
@@ -58,7 +59,8 @@ class RecordingRenderer final : public render::Renderer {
 };
 
 constexpr int kRigs = 20;
-constexpr int kRunsPerRig = 100;  // 2000 runs
+// 2000 runs in the optimized build (tests/randomized_budget.hpp).
+constexpr int kRunsPerRig = testing_support::randomized_runs(100, 10);
 constexpr int kCyclesPerRun = 300;
 
 struct Totals {
@@ -213,9 +215,10 @@ TEST(RandomizedSafety, TorqueStaysInItsLimitsStepsWithinTheSlewLimitAndSwapsBlen
   EXPECT_EQ(totals.cycles, static_cast<std::uint64_t>(kRigs) * kRunsPerRig * kCyclesPerRun);
   // (Floors well under what seed 20261212 gives: 250 faults, 126 swaps,
   // 3102 checked blending cycles.)
-  EXPECT_GT(totals.faults, 100U);
-  EXPECT_GT(totals.swaps, 60U);
-  EXPECT_GT(totals.blending_cycles, 1500U);
+  const std::uint64_t scale = testing_support::kSanitizedBuild ? 10 : 1;
+  EXPECT_GT(totals.faults, 100U / scale);
+  EXPECT_GT(totals.swaps, 60U / scale);
+  EXPECT_GT(totals.blending_cycles, 1500U / scale);
   EXPECT_GT(totals.largest_torque_fraction, 0.2);
   std::printf(
       "randomized safety: %llu cycles, %llu faults, %llu swaps, %llu blending cycles, "

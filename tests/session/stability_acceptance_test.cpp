@@ -11,6 +11,7 @@
 
 #include "core/input_error.hpp"
 #include "core/random.hpp"
+#include "randomized_budget.hpp"
 #include "session/stability_experiments.hpp"
 #include "sim/hand.hpp"
 #include "stability/method_factory.hpp"
@@ -134,7 +135,7 @@ TEST(WallContact, ModifiedMbpaStableStiffnessWithAFingertipIsAtLeastThreeTimesTh
 class RandomContacts : public testing::TestWithParam<std::string> {};
 
 TEST_P(RandomContacts, NeverGenerateMoreThanOneSamplesWork) {
-  constexpr int kRuns = 1000;
+  constexpr int kRuns = testing_support::randomized_runs(1000);
   const double resolution_m = 0.23 * 2.0 * 3.141592653589793 / (1048576.0 * 10.0);
   Random rng(2026);
   int worst_run = -1;
