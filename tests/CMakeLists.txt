@@ -1,13 +1,27 @@
 include(GoogleTest)
 
-# gearshift_test(<target> SOURCES <files...> LIBS <libs...>)
+# gearshift_test(<target> SOURCES <files...> LIBS <libs...> [WHOLE])
+# Every GoogleTest test becomes a ctest test of its own (one process each),
+# unless WHOLE: then the executable is one ctest test, so that a suite's
+# SetUpTestSuite (an expensive shared fixture) runs once, not once per test.
 function(gearshift_test target)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "WHOLE" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${target} ${ARG_SOURCES})
+  # One translation unit per batch of test files: GoogleTest, fmt and JSON are
+  # parsed once per batch, not per file (make test builds three trees on 2 cores).
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ${GEARSHIFT_UNITY_BUILD}
+                                             UNITY_BUILD_BATCH_SIZE 8)
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gmock GTest::gtest_main)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120
-    PROPERTIES ENVIRONMENT "GEARSHIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(ARG_WHOLE)
+    add_test(NAME ${target} COMMAND ${target})
+    # Long: start it first, beside the many short ones.
+    set_tests_properties(${target} PROPERTIES
+      ENVIRONMENT "GEARSHIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR}" COST 10000)
+  else()
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120
+      PROPERTIES ENVIRONMENT "GEARSHIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endif()
 endfunction()
 
 add_subdirectory(core)

@@ -18,6 +18,8 @@
 
 namespace gearshift::estimation {
 namespace {
+// Its own namespace: in a unity build this file shares a translation unit.
+namespace estimator_factory_test {
 
 constexpr double kResolution = 2.5e-5;  // rad per count, arbitrary but not 1
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
@@ -196,5 +198,6 @@ TEST(EstimatorFactory, RejectsAFoawWithoutANoiseBound) {
   EXPECT_THROW(make_velocity_estimator(config), std::invalid_argument);
 }
 
+}  // namespace estimator_factory_test
 }  // namespace
 }  // namespace gearshift::estimation

@@ -21,6 +21,8 @@
 
 namespace gearshift::estimation {
 namespace {
+// Its own namespace: in a unity build this file shares a translation unit.
+namespace foaw_test {
 
 // Assumption: a test encoder with 1e-4 rad per count (the brief's Delta).
 constexpr double kCount = 1e-4;
@@ -477,5 +479,6 @@ TEST(Foaw, NamesItsVariant) {
   EXPECT_STREQ(make_foaw(FoawFit::BestFit).name(), "foaw-best");
 }
 
+}  // namespace foaw_test
 }  // namespace
 }  // namespace gearshift::estimation

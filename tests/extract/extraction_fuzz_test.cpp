@@ -18,6 +18,7 @@
 #include "io/gearbox_loader.hpp"
 #include "io/gearbox_writer.hpp"
 #include "io/recording.hpp"
+#include "randomized_budget.hpp"
 #include "synthetic_recording.hpp"
 
 namespace gearshift::extract {
@@ -112,7 +113,7 @@ TEST(ExtractionFuzz, MutatedRecordingsGiveALoadableProfileOrAOneLineError) {
   ExtractionOptions extraction;
   int profiles = 0;
   int errors = 0;
-  for (int run = 0; run < 40; ++run) {
+  for (int run = 0; run < testing_support::randomized_runs(40, 10); ++run) {
     std::string what;
     io::Recording rec = mutate(original, random, what);
     if (random.uniform() < 0.3) {

@@ -21,6 +21,8 @@
 
 namespace gearshift::extract {
 namespace {
+// Its own namespace: in a unity build this file shares a translation unit.
+namespace recorder_extraction_test {
 
 // Acceptance bounds of issue 5, item 3.
 constexpr double kGateToleranceM = 0.0005;
@@ -140,5 +142,6 @@ TEST(ExtractionOnRecorder, ShippedRecordingsGiveAProfileWithEveryGearMeasured) {
   }
 }
 
+}  // namespace recorder_extraction_test
 }  // namespace
 }  // namespace gearshift::extract

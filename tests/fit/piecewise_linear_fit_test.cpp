@@ -16,6 +16,8 @@
 
 namespace gearshift::fit {
 namespace {
+// Its own namespace: in a unity build this file shares a translation unit.
+namespace piecewise_linear_fit_test {
 
 // Acceptance item 1 of issue 5: the programme's SSE equals the brute force's.
 constexpr double kExactRelative = 1e-9;
@@ -374,5 +376,6 @@ TEST(PiecewiseLinearFit, BadInputsAreInputErrorsNamingFit) {
   EXPECT_THROW(difference_noise_sigma({0.0}, {1.0}), InputError);
 }
 
+}  // namespace piecewise_linear_fit_test
 }  // namespace
 }  // namespace gearshift::fit

@@ -31,6 +31,8 @@
 
 namespace gearshift::session {
 namespace {
+// Its own namespace: in a unity build this file shares a translation unit.
+namespace replay_test {
 
 using gearbox::GearboxProfile;
 
@@ -511,5 +513,6 @@ TEST(ShiftQuality, LocalQuadraticSmoothingIsExactOnAParabolaWithUnevenSampling) 
   }
 }
 
+}  // namespace replay_test
 }  // namespace
 }  // namespace gearshift::session

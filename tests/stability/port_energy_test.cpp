@@ -22,6 +22,8 @@
 
 namespace gearshift::stability {
 namespace {
+// Its own namespace: in a unity build this file shares a translation unit.
+namespace port_energy_test {
 
 constexpr double kPi = 3.14159265358979323846;
 // thesis-akd knob-equivalent damping: 0.02 N m s/rad over (0.23 m)^2 = 0.378 N s/m.
@@ -672,5 +674,6 @@ TEST(PortEnergy, FrequencyGridIsAscendingAndEndsAtNinetyEightPercentOfNyquist) {
   EXPECT_DOUBLE_EQ(f.back(), 490.0);
 }
 
+}  // namespace port_energy_test
 }  // namespace
 }  // namespace gearshift::stability
