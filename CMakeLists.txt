@@ -16,11 +16,12 @@ option(GEARSHIFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 # ThreadSanitizer cannot be combined with AddressSanitizer, hence its own option and build tree.
 option(GEARSHIFT_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(GEARSHIFT_BUILD_TESTS "Build the test suite" ON)
-# The test executables compile their sources in batches (CMake's unity
-# build): GoogleTest is parsed once per batch (make test builds three trees on
-# 2 cores). The library and the CLI are not batched: clang-tidy lints them
-# file by file from compile_commands.json.
-option(GEARSHIFT_UNITY_BUILD "Batch the tests' sources into fewer translation units" ON)
+# The test executables and the CLI compile their sources in batches (CMake's
+# unity build): GoogleTest and CLI11 are parsed once per batch (make test
+# builds three trees on 2 cores). clang-tidy still lints every file of the CLI
+# (it infers a file's flags from its target's unity source); the library is
+# not batched.
+option(GEARSHIFT_UNITY_BUILD "Batch the CLI's and the tests' sources into fewer translation units" ON)
 option(GEARSHIFT_BUILD_BENCH "Build the benchmarks" ON)
 
 find_package(Threads REQUIRED)
