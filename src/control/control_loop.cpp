@@ -3,13 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/smoothstep.hpp"
+
 namespace gearshift::control {
 namespace {
-
-double smoothstep(double x) noexcept {
-  const double s = std::clamp(x, 0.0, 1.0);
-  return s * s * (3.0 - 2.0 * s);
-}
 
 bool positive_finite(double value) noexcept { return std::isfinite(value) && value > 0.0; }
 

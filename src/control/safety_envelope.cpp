@@ -3,15 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/smoothstep.hpp"
+
 namespace gearshift::control {
 namespace {
-
-// C1-continuous ramp 0 -> 1 (smoothstep), so the force rises without a jerk
-// at either end of the soft start.
-double smoothstep(double x) noexcept {
-  const double s = std::clamp(x, 0.0, 1.0);
-  return s * s * (3.0 - 2.0 * s);
-}
 
 bool clamp_symmetric(double& value, double limit) noexcept {
   if (value > limit) {

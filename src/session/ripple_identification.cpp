@@ -9,6 +9,7 @@
 
 #include "core/constants.hpp"
 #include "core/input_error.hpp"
+#include "core/smoothstep.hpp"
 #include "kinematics/spherical_lever.hpp"
 #include "sim/knob_load.hpp"
 
@@ -21,12 +22,6 @@ std::string number(double value) {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%.17g", value);
   return buffer;
-}
-
-// C1 ramp 0 -> 1.
-double smoothstep(double x) noexcept {
-  const double s = std::clamp(x, 0.0, 1.0);
-  return s * s * (3.0 - 2.0 * s);
 }
 
 // ---------------------------------------------------------------------------
