@@ -48,7 +48,7 @@ ControlLoop::ControlLoop(device::Device& device, render::Renderer& renderer,
                          const ControlConfig& config, TelemetryRing* telemetry)
     : device_(device),
       renderer_(&renderer),
-      stability_(stability),
+      stability_(&stability),
       estimators_(estimators),
       config_(config),
       telemetry_(telemetry),
@@ -96,7 +96,7 @@ device::IoResult ControlLoop::enable(double time_s) noexcept {
   }
   config_.ripple.align(reading_);
   const Vec2 knob = lever_.knob_coordinates(reading_.joint_angles());
-  stability_.reset(knob);
+  stability_->reset(knob);
   method_history_.fill(Vec2{});
   last_fresh_s_ = time_s;
   last_sequence_ = reading_.sequence;
@@ -147,6 +147,33 @@ bool ControlLoop::request_renderer_swap(render::Renderer* next) noexcept {
 
 render::Renderer* ControlLoop::take_retired_renderer() noexcept {
   return retired_renderer_.exchange(nullptr, std::memory_order_acq_rel);
+}
+
+bool ControlLoop::request_stability_swap(stability::StabilityFilter* next) noexcept {
+  if (next == nullptr || retired_stability_.load(std::memory_order_acquire) != nullptr) {
+    return false;
+  }
+  stability::StabilityFilter* expected = nullptr;
+  return pending_stability_.compare_exchange_strong(expected, next, std::memory_order_acq_rel);
+}
+
+stability::StabilityFilter* ControlLoop::take_retired_stability() noexcept {
+  return retired_stability_.exchange(nullptr, std::memory_order_acq_rel);
+}
+
+void ControlLoop::take_stability_swap() noexcept {
+  if (retired_stability_.load(std::memory_order_acquire) != nullptr) {
+    return;  // the previous one has not been taken back yet
+  }
+  stability::StabilityFilter* next =
+      pending_stability_.exchange(nullptr, std::memory_order_acq_rel);
+  if (next == nullptr) {
+    return;
+  }
+  next->reset(counters_.last_knob_position_m);
+  stability::StabilityFilter* previous = stability_;
+  stability_ = next;
+  retired_stability_.store(previous, std::memory_order_release);
 }
 
 std::vector<TelemetrySample> ControlLoop::fault_history() const {
@@ -234,6 +261,7 @@ void ControlLoop::take_renderer_swap(double time_s) noexcept {
 void ControlLoop::tick(double time_s) noexcept {
   take_requests(time_s);
   take_renderer_swap(time_s);
+  take_stability_swap();
 
   TelemetrySample sample{};
   sample.tick = counters_.ticks;
@@ -353,7 +381,7 @@ void ControlLoop::tick(double time_s) noexcept {
     const stability::StabilityInput stability_input{
         knob, controlled, method_history_[static_cast<std::size_t>(command_delay_cycles_)],
         period_s_, renderer_->context()};
-    const Vec2 stabilized = stability_.apply(stability_input);
+    const Vec2 stabilized = stability_->apply(stability_input);
     if (stabilized.x != controlled.x || stabilized.y != controlled.y) {
       sample.flags |= kFlagStabilityActive;
     }
@@ -428,6 +456,7 @@ void ControlLoop::tick(double time_s) noexcept {
   }
   sample.fault = static_cast<std::uint8_t>(fault());
   remember(sample);
+  last_sample_ = sample;
 
   if (telemetry_ != nullptr && !telemetry_->try_push(sample)) {
     ++counters_.telemetry_dropped;

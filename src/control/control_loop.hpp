@@ -136,6 +136,15 @@ class ControlLoop {
   // The renderer a finished swap replaced (null if none yet): the caller may
   // destroy it now.
   render::Renderer* take_retired_renderer() noexcept;
+  // A prepared stability filter takes over at the next cycle boundary, reset
+  // to the last measured knob position: its energy books start empty, the
+  // conservative start (docs/stability.md); the torque slew limit smooths the
+  // change of the method's correction. False while an earlier swap is
+  // pending or its retired filter has not been taken back: try again. `next`
+  // must stay alive until take_retired_stability() returns it.
+  bool request_stability_swap(stability::StabilityFilter* next) noexcept;
+  // The filter a finished stability swap replaced (null if none yet).
+  stability::StabilityFilter* take_retired_stability() noexcept;
   // New limits, taken at the next cycle boundary (wait-free).
   void publish_limits(const SafetyLimits& limits) { limits_update_.publish(limits); }
 
@@ -148,9 +157,14 @@ class ControlLoop {
   std::vector<TelemetrySample> fault_history() const;
 
   const LoopCounters& counters() const noexcept { return counters_; }
+  // The telemetry of the last cycle, for the ticking thread (e.g. a cycle
+  // hook publishing a live frame).
+  const TelemetrySample& last_sample() const noexcept { return last_sample_; }
   double period_s() const noexcept { return period_s_; }
   const kinematics::SphericalLever& lever() const noexcept { return lever_; }
   const render::Renderer& renderer() const noexcept { return *renderer_; }
+  // For the ticking thread (or while no thread ticks).
+  const stability::StabilityFilter& stability() const noexcept { return *stability_; }
 
  private:
   static constexpr std::uint8_t kRequestNone = 0;
@@ -160,6 +174,7 @@ class ControlLoop {
 
   void take_requests(double time_s) noexcept;
   void take_renderer_swap(double time_s) noexcept;
+  void take_stability_swap() noexcept;
   void write_zero() noexcept;
   void latch(FaultCause cause) noexcept;
   void remember(const TelemetrySample& sample) noexcept;
@@ -168,7 +183,7 @@ class ControlLoop {
   render::Renderer* renderer_;
   render::Renderer* blend_from_{nullptr};  // the renderer being blended out
   double blend_start_s_{0.0};
-  stability::StabilityFilter& stability_;
+  stability::StabilityFilter* stability_;
   std::array<estimation::VelocityEstimator*, device::kAxisCount> estimators_;
   ControlConfig config_;
   TelemetryRing* telemetry_;
@@ -181,8 +196,11 @@ class ControlLoop {
   std::atomic<std::uint8_t> pending_trip_{0};
   std::atomic<render::Renderer*> pending_renderer_{nullptr};
   std::atomic<render::Renderer*> retired_renderer_{nullptr};
+  std::atomic<stability::StabilityFilter*> pending_stability_{nullptr};
+  std::atomic<stability::StabilityFilter*> retired_stability_{nullptr};
   TripleBuffer<SafetyLimits> limits_update_;
   LoopCounters counters_{};
+  TelemetrySample last_sample_{};
   device::DeviceReading reading_{};
   // Watchdog state.
   double last_fresh_s_{0.0};

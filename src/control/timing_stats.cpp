@@ -29,6 +29,7 @@ void LatencyHistogram::record(Nanoseconds value_ns) noexcept {
     max_ = std::max(max_, value_ns);
   }
   ++count_;
+  last_ = value_ns;
   sum_ns_ += static_cast<double>(value_ns);
   const Nanoseconds index = std::max<Nanoseconds>(value_ns, 0) / bin_width_ns_;
   if (index < static_cast<Nanoseconds>(kBinCount)) {

@@ -44,6 +44,8 @@ class LatencyHistogram {
   // 0 while empty.
   Nanoseconds min_ns() const noexcept { return count_ > 0 ? min_ : 0; }
   Nanoseconds max_ns() const noexcept { return count_ > 0 ? max_ : 0; }
+  // The value recorded last (0 while empty): the live dashboard's figure.
+  Nanoseconds last_ns() const noexcept { return count_ > 0 ? last_ : 0; }
   double mean_ns() const noexcept;
   // q in [0, 1] (clamped); 0 while empty. Samples in the overflow bin are
   // only known by the exact maximum, which is returned for them.
@@ -56,6 +58,7 @@ class LatencyHistogram {
   std::uint64_t count_{0};
   Nanoseconds min_{0};
   Nanoseconds max_{0};
+  Nanoseconds last_{0};
   double sum_ns_{0.0};  // double: no overflow for any realistic run
 };
 

@@ -325,6 +325,55 @@ TEST_F(LoopFixture, ARendererSwapBlendsTheForceOverTheBlendTimeAndRetiresTheOldR
   EXPECT_EQ(loop.counters().swaps, 1U);
 }
 
+// A stability "method" that adds a fixed force and remembers its resets.
+class OffsetFilter final : public stability::StabilityFilter {
+ public:
+  explicit OffsetFilter(Vec2 offset_n) noexcept : offset_n_(offset_n) {}
+  void reset(Vec2 knob_position_m) noexcept override {
+    ++resets;
+    reset_at_m = knob_position_m;
+  }
+  Vec2 apply(const stability::StabilityInput& input) noexcept override {
+    return input.rendered_force_n + offset_n_;
+  }
+  const char* name() const noexcept override { return "offset"; }
+  int resets{0};
+  Vec2 reset_at_m{};
+
+ private:
+  Vec2 offset_n_;
+};
+
+TEST_F(LoopFixture, AStabilitySwapIsTakenAtTheNextCycleResetToTheKnobAndRetiresTheOldFilter) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {0.0, 10.0};
+  set_angles(0.01, -0.02);
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  loop.tick(0.0);
+  const Vec2 knob = loop.counters().last_knob_position_m;
+  EXPECT_NEAR(loop.counters().last_commanded_force_n.y, 10.0, 1e-9);
+  OffsetFilter next({0.0, 5.0});
+  OffsetFilter later({0.0, -5.0});
+  ASSERT_TRUE(loop.request_stability_swap(&next));
+  EXPECT_FALSE(loop.request_stability_swap(&later));  // one pending at a time
+  EXPECT_EQ(next.resets, 0);                          // nothing happens between cycles
+  loop.tick(0.001);
+  EXPECT_EQ(next.resets, 1);
+  EXPECT_EQ(next.reset_at_m.x, knob.x);
+  EXPECT_EQ(next.reset_at_m.y, knob.y);
+  EXPECT_EQ(&loop.stability(), &next);
+  // The slew limit allows the 5 N step within one cycle at these limits.
+  EXPECT_NEAR(loop.counters().last_commanded_force_n.y, 15.0, 1e-9);
+  // Until the old filter is taken back, no further swap is accepted.
+  EXPECT_FALSE(loop.request_stability_swap(&later));
+  EXPECT_EQ(loop.take_retired_stability(), &stability);
+  EXPECT_EQ(loop.take_retired_stability(), nullptr);
+  ASSERT_TRUE(loop.request_stability_swap(&later));
+  loop.tick(0.002);
+  EXPECT_EQ(&loop.stability(), &later);
+  EXPECT_EQ(loop.take_retired_stability(), &next);
+}
+
 TEST_F(LoopFixture, FaultHistoryHoldsTheCyclesUpToTheFaultAndStaysFrozen) {
   ControlLoop loop = make(config(0.0));
   renderer.force = {0.0, 10.0};
