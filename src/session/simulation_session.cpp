@@ -405,6 +405,24 @@ SimulationRig::SimulationRig(const sim::LeverModel& model, const SimulationOptio
 
 SimulationRig::~SimulationRig() = default;
 
+std::unique_ptr<sim::ForceExpectation> make_gearbox_expectation(
+    const gearbox::GearboxProfile& profile, bool follows_the_knob) {
+  return std::make_unique<GearboxExpectation>(profile, follows_the_knob);
+}
+
+void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
+                               const sim::LeverModel& model) {
+  const kinematics::SphericalLever lever(model.geometry);
+  const sim::JointLimitParams& sel = model.axes[0].limits;
+  const sim::JointLimitParams& eng = model.axes[1].limits;
+  io::check_gearbox_fits_workspace(
+      profile,
+      std::min(std::abs(lever.knob_coordinates({sel.min_rad, 0.0}).x),
+               std::abs(lever.knob_coordinates({sel.max_rad, 0.0}).x)),
+      std::min(std::abs(lever.knob_coordinates({0.0, eng.min_rad}).y),
+               std::abs(lever.knob_coordinates({0.0, eng.max_rad}).y)));
+}
+
 SimulationResult run_simulation(const SimulationOptions& options, const std::atomic<bool>* stop) {
   const sim::LeverModel model = io::load_device_preset(
       options.device.empty() ? std::string(io::kDefaultDevicePreset) : options.device);
@@ -424,15 +442,7 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   std::optional<gearbox::GearboxProfile> profile;
   if (!options.gearbox.empty()) {
     profile = io::load_gearbox_profile(options.gearbox);
-    const kinematics::SphericalLever lever(model.geometry);
-    const sim::JointLimitParams& sel = model.axes[0].limits;
-    const sim::JointLimitParams& eng = model.axes[1].limits;
-    io::check_gearbox_fits_workspace(
-        *profile,
-        std::min(std::abs(lever.knob_coordinates({sel.min_rad, 0.0}).x),
-                 std::abs(lever.knob_coordinates({sel.max_rad, 0.0}).x)),
-        std::min(std::abs(lever.knob_coordinates({0.0, eng.min_rad}).y),
-                 std::abs(lever.knob_coordinates({0.0, eng.max_rad}).y)));
+    check_gearbox_fits_device(*profile, model);
   }
 
   sim::PlannerSettings planner{};

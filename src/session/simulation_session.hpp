@@ -97,6 +97,15 @@ render::SpringWallParams default_renderer_params();
 std::vector<std::string> default_gearbox_maneuver(const gearbox::GearboxProfile& profile);
 // Where the operator finds each gear: plane selection and engaged position.
 sim::ShiftPattern shift_pattern_from(const gearbox::GearboxProfile& profile);
+// The operator's internal model of `profile` (a renderer of its own fed with
+// the planned path, or with the knob when the operator waits for it). The
+// profile must outlive it.
+std::unique_ptr<sim::ForceExpectation> make_gearbox_expectation(
+    const gearbox::GearboxProfile& profile, bool follows_the_knob);
+// InputError unless the profile's pattern lies inside the device's
+// workspace at the knob (io::check_gearbox_fits_workspace).
+void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
+                               const sim::LeverModel& model);
 // Time the lever is left to settle after the maneuver when no duration is given.
 inline constexpr double kSettleTimeS = 0.5;
 inline constexpr double kMaxPacedStretch = 4.0;

@@ -1,9 +1,11 @@
 // Counts heap allocations inside the control tick and the physics step.
 // Replaces the global allocation functions for this executable only.
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <limits>
 #include <new>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -11,6 +13,7 @@
 #include "control/fake_device.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
+#include "session/live_session.hpp"
 #include "session/simulation_session.hpp"
 
 namespace {
@@ -203,3 +206,30 @@ TEST(TickAllocation, FaultPathAllocatesNothing) {
 
 }  // namespace
 }  // namespace gearshift
+
+// The live session behind `gearshift serve`, with its control thread and its
+// pump running a shift: once the command is handed over, no thread of the
+// session allocates (the tick, the physics with the live operator, the frame
+// publishing and the trace pump).
+TEST(TickAllocation, LiveSessionRunningAShiftAllocatesNothingOnAnyThread) {
+  gearshift::session::LiveOptions options;
+  options.gearbox = "c635";
+  options.stability = "tdpa";
+  options.realtime = false;
+  gearshift::session::LiveSession live(options);
+  live.start();
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));  // soft start done
+  ASSERT_TRUE(live.shift_to("3").ok);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // handed over
+  long allocations = 0;
+  {
+    const CountAllocations counter;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    allocations = counter.count();
+  }
+  const gearshift::session::LiveFrame frame = live.latest();
+  live.stop();
+  EXPECT_EQ(allocations, 0);
+  ASSERT_NE(frame.gear, nullptr);  // it really shifted
+  EXPECT_STREQ(frame.gear, "3");
+}

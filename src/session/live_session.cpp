@@ -1,0 +1,721 @@
+#include "session/live_session.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+
+#include "control/clock.hpp"
+#include "control/control_loop.hpp"
+#include "control/drivers.hpp"
+#include "control/realtime.hpp"
+#include "control/timing_stats.hpp"
+#include "core/input_error.hpp"
+#include "core/triple_buffer.hpp"
+#include "gearbox/state_machines.hpp"
+#include "io/device_preset.hpp"
+#include "io/gearbox_loader.hpp"
+#include "render/gearbox_renderer.hpp"
+#include "session/simulation_session.hpp"
+#include "sim/hand.hpp"
+#include "sim/maneuver.hpp"
+#include "sim/simulated_operator.hpp"
+#include "stability/method_factory.hpp"
+
+namespace gearshift::session {
+
+const char* to_string(OperatorMode mode) noexcept {
+  switch (mode) {
+    case OperatorMode::Idle:
+      return "idle";
+    case OperatorMode::Pointer:
+      return "pointer";
+    case OperatorMode::Maneuver:
+      return "maneuver";
+  }
+  return "idle";
+}
+
+namespace {
+
+// Trace points every 5 ms (200 Hz: smooth at the page's 30-60 Hz), 10 s kept.
+constexpr double kTraceIntervalS = 0.005;
+constexpr double kTraceHistoryS = 10.0;
+// How often the pump thread drains the telemetry ring and takes back what
+// the control thread retired. The ring holds 8 s at 1 kHz: 5 ms is far inside.
+constexpr auto kPumpPeriod = std::chrono::milliseconds(5);
+// A command waits this long for the loop to take an earlier swap (a renderer
+// blend lasts 50 ms) before it is refused as a conflict.
+constexpr auto kSwapWait = std::chrono::milliseconds(500);
+// Gearbox changes kept addressable by generation (their gear names).
+constexpr std::size_t kMaxGearboxChanges = 10000;
+
+// The pointer's spring: a hand holding the knob while the mouse drags it.
+// Assumptions: 5 N/mm pushes through c635's 80 N synchronizer with 16 mm of
+// lag, and 150 N s/m keeps the knob under 1 m/s even at the grip's 150 N
+// limit (a pointer jump must not reach the 3 m/s velocity watchdog); with the
+// hand's 0.3 kg that is overdamped (critical: 2 sqrt(k m) = 77 N s/m).
+sim::GripPreset pointer_grip() {
+  sim::GripPreset grip;
+  grip.name = "pointer";
+  grip.description = "the dashboard's pointer through a spring";
+  grip.mass_kg = 0.3;
+  grip.stiffness_n_per_m = 5000.0;
+  grip.damping_n_s_per_m = 150.0;
+  grip.max_force_n = 150.0;
+  return grip;
+}
+
+// What the operator does from a given moment: made on a command thread,
+// handed to the physics (control thread), retired back. A shift carries its
+// own plan, expectation and profile.
+struct OperatorCommand {
+  OperatorMode mode{OperatorMode::Idle};
+  Vec2 target_m{};
+  std::shared_ptr<const gearbox::GearboxProfile> profile;
+  std::unique_ptr<sim::ForceExpectation> expectation;
+  std::unique_ptr<sim::SimulatedOperator> shift;
+  double start_time_s{std::numeric_limits<double>::quiet_NaN()};  // set by the physics
+};
+
+// The simulated operator of a live session: the knob load the plant asks at
+// every physics sub-step (control thread). Commands arrive through a single
+// pending slot and leave through a single retired slot, both exchanged
+// atomically, so whoever holds a pointer owns it: the physics never frees
+// and never waits; the command side frees what it took back.
+class LiveOperator final : public sim::KnobLoad {
+ public:
+  LiveOperator() : pointer_hand_(pointer_grip()) {}
+  LiveOperator(const LiveOperator&) = delete;
+  LiveOperator& operator=(const LiveOperator&) = delete;
+  ~LiveOperator() override {
+    delete pending_.exchange(nullptr);
+    delete retired_.exchange(nullptr);
+    delete current_;
+  }
+
+  // Command side (serialized by the caller).
+  void command(std::unique_ptr<OperatorCommand> next) {
+    reclaim();
+    // An earlier command the physics never took is dropped (the newest wins).
+    delete pending_.exchange(next.release(), std::memory_order_acq_rel);
+  }
+  // Frees a command the physics has retired.
+  void reclaim() { delete retired_.exchange(nullptr, std::memory_order_acq_rel); }
+
+  // Physics side.
+  Vec2 knob_force_n(const sim::KnobKinematics& knob) noexcept override {
+    take_pending(knob.time_s);
+    if (current_ == nullptr) {
+      return {};
+    }
+    switch (current_->mode) {
+      case OperatorMode::Idle:
+        return {};
+      case OperatorMode::Pointer:
+        return pointer_hand_.force_n({current_->target_m, {}, {}}, knob.position_m,
+                                     knob.velocity_m_s);
+      case OperatorMode::Maneuver: {
+        sim::KnobKinematics shifted = knob;
+        shifted.time_s = knob.time_s - current_->start_time_s;
+        const Vec2 force_n = current_->shift->knob_force_n(shifted);
+        target_m_ = current_->shift->last_target().position_m;
+        return force_n;
+      }
+    }
+    return {};
+  }
+  double attached_mass_kg() const noexcept override {
+    if (current_ == nullptr) {
+      return 0.0;
+    }
+    switch (current_->mode) {
+      case OperatorMode::Idle:
+        return 0.0;
+      case OperatorMode::Pointer:
+        return pointer_hand_.grip().mass_kg;
+      case OperatorMode::Maneuver:
+        return current_->shift->attached_mass_kg();
+    }
+    return 0.0;
+  }
+  OperatorMode mode() const noexcept {
+    return current_ != nullptr ? current_->mode : OperatorMode::Idle;
+  }
+  Vec2 target_m() const noexcept {
+    if (current_ == nullptr) {
+      return {};
+    }
+    return current_->mode == OperatorMode::Maneuver ? target_m_ : current_->target_m;
+  }
+
+ private:
+  void take_pending(double time_s) noexcept {
+    if (retired_.load(std::memory_order_acquire) != nullptr) {
+      return;  // the last one has not been taken back: keep going, take it later
+    }
+    OperatorCommand* next = pending_.exchange(nullptr, std::memory_order_acq_rel);
+    if (next == nullptr) {
+      return;
+    }
+    next->start_time_s = time_s;
+    OperatorCommand* previous = current_;
+    current_ = next;
+    if (previous != nullptr) {
+      retired_.store(previous, std::memory_order_release);
+    }
+  }
+
+  sim::Hand pointer_hand_;
+  OperatorCommand* current_{nullptr};  // physics side only
+  Vec2 target_m_{};
+  std::atomic<OperatorCommand*> pending_{nullptr};
+  std::atomic<OperatorCommand*> retired_{nullptr};
+};
+
+// What the control thread publishes after every cycle (plain data).
+struct RtFrame {
+  control::TelemetrySample sample{};
+  gearbox::SelectionState selection{gearbox::SelectionState::FreeInLane};
+  gearbox::EngagementState engagement{gearbox::EngagementState::Neutral};
+  int engaged_gear{gearbox::kNoGear};
+  std::uint32_t generation{0};
+  std::int64_t last_tick_ns{0};
+  std::int64_t max_tick_ns{0};
+  std::int64_t last_wakeup_ns{0};
+  std::int64_t max_wakeup_ns{0};
+  std::uint64_t overruns{0};
+  std::uint64_t missed_deadlines{0};
+  std::uint64_t telemetry_dropped{0};
+  OperatorMode operator_mode{OperatorMode::Idle};
+  Vec2 operator_target_m{};
+};
+
+// {min, max} of the knob's selection and engagement at the joint limits (the
+// axes may map to the knob with either sign).
+std::array<Vec2, 2> knob_workspace(const sim::LeverModel& model) {
+  const kinematics::SphericalLever lever(model.geometry);
+  const sim::JointLimitParams& sel = model.axes[0].limits;
+  const sim::JointLimitParams& eng = model.axes[1].limits;
+  const double sel_a = lever.knob_coordinates({sel.min_rad, 0.0}).x;
+  const double sel_b = lever.knob_coordinates({sel.max_rad, 0.0}).x;
+  const double eng_a = lever.knob_coordinates({0.0, eng.min_rad}).y;
+  const double eng_b = lever.knob_coordinates({0.0, eng.max_rad}).y;
+  return {Vec2{std::min(sel_a, sel_b), std::max(sel_a, sel_b)},
+          Vec2{std::min(eng_a, eng_b), std::max(eng_a, eng_b)}};
+}
+
+}  // namespace
+
+struct LiveSession::Impl {
+  // After every cycle, on the control thread: the plant's physics, then the
+  // frame for the page. Nothing here allocates, locks or waits.
+  class Hook final : public control::CycleHook {
+   public:
+    explicit Hook(Impl& impl) noexcept : impl_(impl) {}
+    void after_cycle(std::uint64_t /*cycle*/, double /*time_s*/) noexcept override {
+      Impl& s = impl_;
+      s.rig->plant().advance(s.rig->period_s());
+      RtFrame frame{};
+      frame.sample = s.rig->loop().last_sample();
+      const render::Renderer* renderer = &s.rig->loop().renderer();
+      if (renderer != current_renderer_) {
+        if (current_renderer_ != nullptr) {
+          ++generation_;
+        }
+        current_renderer_ = renderer;
+      }
+      // Every renderer of a live session is a GearboxRenderer (the rig's and
+      // the ones set_gearbox swaps in).
+      const auto* gearbox = static_cast<const render::GearboxRenderer*>(renderer);
+      const gearbox::GearboxState& state = gearbox->state();
+      frame.selection = state.selection;
+      frame.engagement = state.engagement;
+      frame.engaged_gear = state.engaged_gear;
+      frame.generation = generation_;
+      if (timing_ != nullptr) {
+        frame.last_tick_ns = timing_->tick_duration.last_ns();
+        frame.max_tick_ns = timing_->tick_duration.max_ns();
+        frame.last_wakeup_ns = timing_->wakeup_latency.last_ns();
+        frame.max_wakeup_ns = timing_->wakeup_latency.max_ns();
+        frame.overruns = timing_->overruns;
+        frame.missed_deadlines = timing_->missed_deadlines;
+      }
+      frame.telemetry_dropped = s.rig->loop().counters().telemetry_dropped;
+      frame.operator_mode = s.live_operator.mode();
+      frame.operator_target_m = s.live_operator.target_m();
+      s.frames.publish(frame);
+    }
+    void set_timing(const control::CycleTiming* timing) noexcept { timing_ = timing; }
+
+   private:
+    Impl& impl_;
+    const render::Renderer* current_renderer_{nullptr};
+    std::uint32_t generation_{0};
+    const control::CycleTiming* timing_{nullptr};
+  };
+
+  LiveOptions options;
+  sim::LeverModel model;
+  double rate_hz{0.0};
+  std::array<Vec2, 2> workspace{};
+  control::RealtimeSettings realtime_settings{};
+
+  // The profile of every gearbox generation (0: the one the rig started with).
+  std::vector<std::shared_ptr<const gearbox::GearboxProfile>> profiles;
+  std::unique_ptr<SimulationRig> rig;
+  LiveOperator live_operator;
+  mutable TripleBuffer<RtFrame> frames;  // reader side under frame_mutex
+  Hook hook{*this};
+
+  // Renderers and stability filters made by commands, until the loop retires them.
+  std::vector<std::unique_ptr<render::GearboxRenderer>> renderers;
+  std::vector<std::unique_ptr<stability::StabilityFilter>> filters;
+  std::string stability_spec;
+
+  // Non-real-time side: commands serialize on command_mutex; frame reads and
+  // the trace history on their own mutexes. The control thread takes none.
+  mutable std::mutex command_mutex;
+  mutable std::mutex frame_mutex;
+  mutable RtFrame last_frame{};
+  // The trace history: a ring of fixed size, oldest at trace_first (the pump
+  // allocates nothing once running).
+  mutable std::mutex trace_mutex;
+  std::vector<TracePoint> trace;
+  std::size_t trace_first{0};
+  std::size_t trace_count{0};
+  std::uint64_t trace_stride{5};
+  // Gear names interned for the life of the session (LiveFrame::gear).
+  mutable std::mutex names_mutex;
+  mutable std::deque<std::string> gear_names;
+
+  std::atomic<bool> stop_flag{false};
+  std::atomic<bool> running{false};
+  std::thread control_thread;
+  std::thread pump_thread;
+  control::RunStats stats{};
+  control::CycleTimingSummary timing_summary{};
+  control::RealtimeReport realtime_report{};
+  std::string realtime_description{"not started"};
+
+  const char* intern_gear_name(const std::string& name) const {
+    const std::lock_guard<std::mutex> lock(names_mutex);
+    for (const std::string& known : gear_names) {
+      if (known == name) {
+        return known.c_str();
+      }
+    }
+    gear_names.push_back(name);
+    return gear_names.back().c_str();
+  }
+
+  // Takes back what the loop has retired; command_mutex held.
+  void reclaim_locked() {
+    if (render::Renderer* retired = rig->loop().take_retired_renderer()) {
+      std::erase_if(renderers, [&](const auto& owned) { return owned.get() == retired; });
+    }
+    if (stability::StabilityFilter* retired = rig->loop().take_retired_stability()) {
+      std::erase_if(filters, [&](const auto& owned) { return owned.get() == retired; });
+    }
+    live_operator.reclaim();
+  }
+
+  RtFrame newest_frame() const {
+    const std::lock_guard<std::mutex> lock(frame_mutex);
+    frames.take(last_frame);
+    return last_frame;
+  }
+
+  void pump() {
+    control::TelemetryRing& ring = rig->telemetry();
+    while (!stop_flag.load(std::memory_order_acquire)) {
+      drain(ring);
+      {
+        const std::lock_guard<std::mutex> lock(command_mutex);
+        reclaim_locked();
+      }
+      std::this_thread::sleep_for(kPumpPeriod);
+    }
+    drain(ring);
+  }
+
+  void drain(control::TelemetryRing& ring) {
+    control::TelemetrySample sample{};
+    const std::lock_guard<std::mutex> lock(trace_mutex);
+    while (ring.try_pop(sample)) {
+      if (sample.tick % trace_stride != 0) {
+        continue;
+      }
+      const TracePoint point{sample.tick, sample.time_s, sample.knob_position_m,
+                             sample.commanded_force_n, sample.sensor_force_n};
+      if (trace_count < trace.size()) {
+        trace[(trace_first + trace_count) % trace.size()] = point;
+        ++trace_count;
+      } else {
+        trace[trace_first] = point;
+        trace_first = (trace_first + 1) % trace.size();
+      }
+    }
+  }
+
+  const TracePoint& trace_at(std::size_t i) const {
+    return trace[(trace_first + i) % trace.size()];
+  }
+
+  void run_control() {
+    if (options.realtime) {
+      realtime_report = control::make_current_thread_realtime(realtime_settings);
+    }
+    control::SteadyClock clock;
+    control::DriverSettings settings{};
+    control::WallClockDriver driver(rig->loop(), clock, &hook, settings);
+    hook.set_timing(&driver.timing());
+    if (options.enable_on_start) {
+      rig->loop().enable(0.0);
+    }
+    stats = driver.run(std::numeric_limits<std::uint64_t>::max(), &stop_flag);
+    // Zero torque on the way out, from the thread that ticks.
+    rig->loop().disable();
+    timing_summary = stats.timing;
+  }
+};
+
+LiveSession::LiveSession(const LiveOptions& options) : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.options = options;
+  s.model = io::load_device_preset(options.device.empty() ? std::string(io::kDefaultDevicePreset)
+                                                          : options.device);
+  s.rate_hz = resolve_control_rate(s.model, options.rate_hz);
+  s.workspace = knob_workspace(s.model);
+  s.realtime_settings.priority = options.realtime_priority;
+  s.realtime_settings.cpu = options.realtime_cpu;
+  if (options.realtime) {
+    control::validate(s.realtime_settings);
+  }
+  sim::grip_preset(options.grip);  // InputError("--grip") when unknown
+  if (options.gearbox.empty()) {
+    throw InputError("--gearbox", "expected a gearbox name or profile file");
+  }
+  auto profile =
+      std::make_shared<gearbox::GearboxProfile>(io::load_gearbox_profile(options.gearbox));
+  check_gearbox_fits_device(*profile, s.model);
+  s.profiles.push_back(profile);
+
+  SimulationOptions rig_options{};
+  rig_options.device = options.device;
+  rig_options.grip = options.grip;
+  rig_options.seed = options.seed;
+  rig_options.stability = options.stability;  // InputError("--method") when bad
+  rig_options.gearbox = options.gearbox;
+  // The rig's own operator is compiled but never attached: the live one is.
+  rig_options.maneuver = {"hold:1"};
+  s.rig = std::make_unique<SimulationRig>(s.model, rig_options, s.rate_hz, profile.get());
+  s.rig->plant().attach_load(&s.live_operator);
+  s.stability_spec = options.stability;
+  s.trace_stride = std::max<std::uint64_t>(
+      1, static_cast<std::uint64_t>(std::llround(kTraceIntervalS * s.rate_hz)));
+  s.trace.resize(static_cast<std::size_t>(
+      std::llround(kTraceHistoryS * s.rate_hz / static_cast<double>(s.trace_stride))));
+  if (!s.rig->loop().configure()) {
+    throw InputError("--device", "the control loop's configuration is not valid");
+  }
+}
+
+LiveSession::~LiveSession() { stop(); }
+
+void LiveSession::start() {
+  Impl& s = *impl_;
+  if (s.running.exchange(true)) {
+    return;
+  }
+  s.stop_flag.store(false);
+  s.control_thread = std::thread([&s] { s.run_control(); });
+  s.pump_thread = std::thread([&s] { s.pump(); });
+}
+
+void LiveSession::stop() {
+  Impl& s = *impl_;
+  if (!s.running.exchange(false)) {
+    return;
+  }
+  s.stop_flag.store(true, std::memory_order_release);
+  if (s.control_thread.joinable()) {
+    s.control_thread.join();
+  }
+  if (s.pump_thread.joinable()) {
+    s.pump_thread.join();
+  }
+  const std::lock_guard<std::mutex> lock(s.command_mutex);
+  s.reclaim_locked();
+}
+
+bool LiveSession::running() const noexcept { return impl_->running.load(); }
+
+control::CycleTimingSummary LiveSession::timing_summary() const { return impl_->timing_summary; }
+
+std::uint64_t LiveSession::ticks() const noexcept { return impl_->stats.cycles; }
+
+LiveInfo LiveSession::info() const {
+  const Impl& s = *impl_;
+  LiveInfo info;
+  info.device = s.model.name;
+  info.device_description = s.model.description;
+  info.control_rate_hz = s.rate_hz;
+  info.trace_interval_s = static_cast<double>(s.trace_stride) / s.rate_hz;
+  info.simulated = true;
+  info.test_hooks = s.options.test_hooks;
+  info.gearboxes = io::embedded_gearbox_names();
+  info.stability_methods = stability::method_names();
+  info.selection_range_m = {s.workspace[0].x, s.workspace[0].y};
+  info.engagement_range_m = {s.workspace[1].x, s.workspace[1].y};
+  return info;
+}
+
+LiveFrame LiveSession::latest() const {
+  const Impl& s = *impl_;
+  const RtFrame rt = s.newest_frame();
+  LiveFrame frame;
+  frame.tick = rt.sample.tick;
+  frame.time_s = rt.sample.time_s;
+  frame.lifecycle = control::to_string(s.rig->loop().state());
+  frame.fault = control::to_string(s.rig->loop().fault());
+  frame.knob_position_m = rt.sample.knob_position_m;
+  frame.knob_velocity_m_s = rt.sample.knob_velocity_m_s;
+  frame.rendered_force_n = rt.sample.rendered_force_n;
+  frame.commanded_force_n = rt.sample.commanded_force_n;
+  frame.operator_force_n = rt.sample.sensor_force_n;
+  frame.ramp_scale = rt.sample.ramp_scale;
+  frame.selection_state = gearbox::to_string(rt.selection);
+  frame.engagement_state = gearbox::to_string(rt.engagement);
+  frame.gearbox_generation = rt.generation;
+  std::shared_ptr<const gearbox::GearboxProfile> profile;
+  {
+    const std::lock_guard<std::mutex> lock(s.command_mutex);
+    if (rt.generation < s.profiles.size()) {
+      profile = s.profiles[rt.generation];
+    }
+  }
+  if (profile && rt.engaged_gear >= 0 &&
+      static_cast<std::size_t>(rt.engaged_gear) < profile->gears.size()) {
+    frame.gear = s.intern_gear_name(profile->gears[static_cast<std::size_t>(rt.engaged_gear)].name);
+  }
+  frame.last_tick_duration_s = static_cast<double>(rt.last_tick_ns) * 1e-9;
+  frame.max_tick_duration_s = static_cast<double>(rt.max_tick_ns) * 1e-9;
+  frame.last_wakeup_latency_s = static_cast<double>(rt.last_wakeup_ns) * 1e-9;
+  frame.max_wakeup_latency_s = static_cast<double>(rt.max_wakeup_ns) * 1e-9;
+  frame.overruns = rt.overruns;
+  frame.missed_deadlines = rt.missed_deadlines;
+  frame.telemetry_dropped = rt.telemetry_dropped;
+  frame.operator_mode = rt.operator_mode;
+  frame.operator_target_m = rt.operator_target_m;
+  return frame;
+}
+
+std::vector<TracePoint> LiveSession::trace_since(std::uint64_t since_tick,
+                                                 std::size_t max_points) const {
+  const Impl& s = *impl_;
+  const std::lock_guard<std::mutex> lock(s.trace_mutex);
+  // Ticks grow along the ring: binary search for the first one after since_tick.
+  std::size_t low = 0;
+  std::size_t high = s.trace_count;
+  while (low < high) {
+    const std::size_t mid = low + (high - low) / 2;
+    if (s.trace_at(mid).tick <= since_tick) {
+      low = mid + 1;
+    } else {
+      high = mid;
+    }
+  }
+  const std::size_t available = s.trace_count - low;
+  const std::size_t first = available > max_points ? s.trace_count - max_points : low;
+  std::vector<TracePoint> out;
+  out.reserve(s.trace_count - first);
+  for (std::size_t i = first; i < s.trace_count; ++i) {
+    out.push_back(s.trace_at(i));
+  }
+  return out;
+}
+
+std::shared_ptr<const gearbox::GearboxProfile> LiveSession::gearbox() const {
+  const Impl& s = *impl_;
+  const std::uint32_t generation = s.newest_frame().generation;
+  const std::lock_guard<std::mutex> lock(s.command_mutex);
+  return s.profiles[std::min<std::size_t>(generation, s.profiles.size() - 1)];
+}
+
+std::string LiveSession::stability() const {
+  const std::lock_guard<std::mutex> lock(impl_->command_mutex);
+  return impl_->stability_spec;
+}
+
+CommandResult LiveSession::enable() {
+  Impl& s = *impl_;
+  if (s.rig->loop().state() == control::LifecycleState::Fault) {
+    return CommandResult::refused("a fault is latched (" +
+                                  std::string(control::to_string(s.rig->loop().fault())) +
+                                  "): reset first");
+  }
+  s.rig->loop().request_enable();
+  return CommandResult::success();
+}
+
+CommandResult LiveSession::disable() {
+  impl_->rig->loop().request_disable();
+  return CommandResult::success();
+}
+
+CommandResult LiveSession::reset() {
+  Impl& s = *impl_;
+  if (s.rig->loop().state() != control::LifecycleState::Fault) {
+    return CommandResult::refused("no fault is latched");
+  }
+  // The bus must be healthy again before the loop re-enables from it.
+  s.rig->fault_injector().clear();
+  s.rig->loop().request_reset();
+  return CommandResult::success();
+}
+
+CommandResult LiveSession::set_gearbox(const std::string& name_or_path) {
+  Impl& s = *impl_;
+  std::shared_ptr<gearbox::GearboxProfile> profile;
+  try {
+    profile = std::make_shared<gearbox::GearboxProfile>(io::load_gearbox_profile(name_or_path));
+    check_gearbox_fits_device(*profile, s.model);
+  } catch (const InputError& error) {
+    return CommandResult::invalid(error.what());
+  }
+  const std::lock_guard<std::mutex> lock(s.command_mutex);
+  if (s.profiles.size() >= kMaxGearboxChanges) {
+    return CommandResult::refused("too many gearbox changes in one session");
+  }
+  auto renderer = std::make_unique<render::GearboxRenderer>(*profile);
+  // Start the new state machines where the knob is (ControlLoop swap rule).
+  renderer->reset(s.newest_frame().sample.knob_position_m);
+  const auto deadline = std::chrono::steady_clock::now() + kSwapWait;
+  while (!s.rig->loop().request_renderer_swap(renderer.get())) {
+    s.reclaim_locked();
+    if (std::chrono::steady_clock::now() > deadline) {
+      return CommandResult::refused("an earlier gearbox change is still blending in");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  s.profiles.push_back(profile);
+  s.renderers.push_back(std::move(renderer));
+  return CommandResult::success();
+}
+
+CommandResult LiveSession::set_stability(const std::string& spec) {
+  Impl& s = *impl_;
+  std::unique_ptr<stability::StabilityFilter> filter;
+  try {
+    const stability::MethodSpec method = stability::parse_method_spec(spec, "stability");
+    const std::array<stability::AxisContext, 2> contexts =
+        stability_axis_contexts(s.rig->plant().capabilities(), s.rate_hz);
+    filter = stability::make_stability_filter(method, method, contexts[0], contexts[1]);
+  } catch (const InputError& error) {
+    return CommandResult::invalid(error.what());
+  }
+  const std::lock_guard<std::mutex> lock(s.command_mutex);
+  const auto deadline = std::chrono::steady_clock::now() + kSwapWait;
+  while (!s.rig->loop().request_stability_swap(filter.get())) {
+    s.reclaim_locked();
+    if (std::chrono::steady_clock::now() > deadline) {
+      return CommandResult::refused("an earlier stability change is still pending");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  s.filters.push_back(std::move(filter));
+  s.stability_spec = spec;
+  return CommandResult::success();
+}
+
+CommandResult LiveSession::set_pointer(std::optional<Vec2> target_m) {
+  Impl& s = *impl_;
+  auto command = std::make_unique<OperatorCommand>();
+  if (target_m) {
+    if (!std::isfinite(target_m->x) || !std::isfinite(target_m->y)) {
+      return CommandResult::invalid("target_m: expected two finite numbers");
+    }
+    command->mode = OperatorMode::Pointer;
+    command->target_m = {std::clamp(target_m->x, s.workspace[0].x, s.workspace[0].y),
+                         std::clamp(target_m->y, s.workspace[1].x, s.workspace[1].y)};
+  }
+  const std::lock_guard<std::mutex> lock(s.command_mutex);
+  s.live_operator.command(std::move(command));
+  return CommandResult::success();
+}
+
+CommandResult LiveSession::shift_to(const std::string& gear) {
+  Impl& s = *impl_;
+  const std::shared_ptr<const gearbox::GearboxProfile> profile = gearbox();
+  if (gear != "N" && profile->find_gear(gear) == nullptr) {
+    std::string names;
+    for (const gearbox::GearProfile& g : profile->gears) {
+      names += (names.empty() ? "" : ", ") + g.name;
+    }
+    return CommandResult::invalid("gear: '" + gear + "' is not a gear of " + profile->name +
+                                  " (expected N, " + names + ")");
+  }
+  if (s.rig->loop().state() == control::LifecycleState::Fault) {
+    return CommandResult::refused("a fault is latched: reset first");
+  }
+  auto command = std::make_unique<OperatorCommand>();
+  command->mode = OperatorMode::Maneuver;
+  command->profile = profile;
+  command->expectation = make_gearbox_expectation(*profile, false);
+  try {
+    sim::ManeuverPlan plan =
+        sim::ManeuverPlan::compile({"sequence:" + gear}, shift_pattern_from(*profile),
+                                   s.newest_frame().sample.knob_position_m);
+    command->shift = std::make_unique<sim::SimulatedOperator>(
+        sim::grip_preset(s.options.grip), std::move(plan), command->expectation.get());
+  } catch (const InputError& error) {
+    return CommandResult::invalid(error.what());
+  }
+  const std::lock_guard<std::mutex> lock(s.command_mutex);
+  s.live_operator.command(std::move(command));
+  return CommandResult::success();
+}
+
+CommandResult LiveSession::inject_fault(control::FaultCause cause) {
+  Impl& s = *impl_;
+  if (!s.options.test_hooks) {
+    return CommandResult::refused("test hooks are off (serve --test-hooks)");
+  }
+  if (cause == control::FaultCause::None) {
+    return CommandResult::invalid("cause: expected a fault cause, not none");
+  }
+  // Device-level causes go in where the device would raise them (between
+  // the plant and the loop), so the loop's own watchdog names them; the rest
+  // are latched as the loop would.
+  constexpr int kUntilReset = 1 << 30;  // reset() clears the injector
+  device::FaultInjector& injector = s.rig->fault_injector();
+  switch (cause) {
+    case control::FaultCause::DriveFault:
+      injector.inject(device::Injection::DriveFault, kUntilReset);
+      break;
+    case control::FaultCause::DeviceTimeout:
+      injector.inject(device::Injection::Timeout, kUntilReset);
+      break;
+    case control::FaultCause::StaleData:
+      injector.inject(device::Injection::Stale, kUntilReset);
+      break;
+    case control::FaultCause::DeviceReadFailed:
+      injector.inject(device::Injection::CommunicationError, kUntilReset);
+      break;
+    case control::FaultCause::EncoderSpike:
+      injector.inject(device::Injection::EncoderSpike, 1, 0.15);
+      break;
+    default:
+      s.rig->loop().request_trip(cause);
+      break;
+  }
+  return CommandResult::success();
+}
+
+}  // namespace gearshift::session

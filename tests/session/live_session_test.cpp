@@ -1,0 +1,161 @@
+// The live session behind `gearshift serve`: it runs on the wall clock until
+// stopped and takes commands from other threads while it runs.
+#include "session/live_session.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "core/input_error.hpp"
+#include "io/gearbox_loader.hpp"
+
+namespace gearshift::session {
+namespace {
+
+using namespace std::chrono_literals;
+
+LiveOptions test_options() {
+  LiveOptions options;
+  options.gearbox = "c635";
+  options.stability = "tdpa";
+  options.realtime = false;  // an ordinary thread: tests run unprivileged
+  options.test_hooks = true;
+  return options;
+}
+
+// Polls until `done` holds or `timeout` passes (wall clock: the session is live).
+bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout = 15s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (done()) {
+      return true;
+    }
+    std::this_thread::sleep_for(5ms);
+  }
+  return done();
+}
+
+std::string gear_of(const LiveFrame& frame) { return frame.gear != nullptr ? frame.gear : "N"; }
+
+TEST(LiveSession, StartsActiveInNeutralAndShiftsIntoTheRequestedGear) {
+  LiveSession session(test_options());
+  session.start();
+  ASSERT_TRUE(eventually([&] { return std::string(session.latest().lifecycle) == "active"; }));
+  EXPECT_EQ(gear_of(session.latest()), "N");
+  const Vec2 before = session.latest().knob_position_m;
+  ASSERT_TRUE(session.shift_to("3").ok);
+  ASSERT_TRUE(eventually([&] { return gear_of(session.latest()) == "3"; }))
+      << "still in " << gear_of(session.latest()) << ", fault " << session.latest().fault;
+  const LiveFrame frame = session.latest();
+  EXPECT_STREQ(frame.fault, "none");
+  EXPECT_EQ(frame.operator_mode, OperatorMode::Maneuver);
+  EXPECT_GT(std::abs(frame.knob_position_m.y - before.y), 0.03);
+  EXPECT_GT(frame.tick, 0U);
+  session.stop();
+  EXPECT_GT(session.ticks(), 0U);
+  EXPECT_GT(session.timing_summary().tick_duration.count, 0U);
+}
+
+TEST(LiveSession, TracesGrowWithTheRunAndAnswerOnlyWhatIsNewer) {
+  LiveSession session(test_options());
+  session.start();
+  ASSERT_TRUE(eventually([&] { return session.trace_since(0, 10000).size() > 20; }));
+  const std::vector<TracePoint> all = session.trace_since(0, 10000);
+  for (std::size_t i = 1; i < all.size(); ++i) {
+    ASSERT_GT(all[i].tick, all[i - 1].tick);
+  }
+  const std::uint64_t last = all.back().tick;
+  EXPECT_TRUE(session.trace_since(last, 10000).empty() ||
+              session.trace_since(last, 10000).front().tick > last);
+  EXPECT_EQ(session.trace_since(0, 3).size(), 3U);
+  EXPECT_EQ(session.trace_since(0, 3).back().tick >= all.back().tick, true);
+}
+
+TEST(LiveSession, GearboxChangeIsTakenAndItsGearsAreTheOnesReported) {
+  LiveSession session(test_options());
+  session.start();
+  ASSERT_TRUE(eventually([&] { return std::string(session.latest().lifecycle) == "active"; }));
+  EXPECT_EQ(session.gearbox()->name, io::load_gearbox_profile("c635").name);
+  ASSERT_TRUE(session.set_gearbox("c514").ok);
+  ASSERT_TRUE(eventually([&] { return session.latest().gearbox_generation == 1; }));
+  const std::string c514 = io::load_gearbox_profile("c514").name;
+  EXPECT_EQ(session.gearbox()->name, c514);
+  EXPECT_FALSE(session.shift_to("6").ok) << "c514 has no sixth gear";
+  ASSERT_TRUE(session.shift_to("5").ok);
+  ASSERT_TRUE(eventually([&] { return gear_of(session.latest()) == "5"; }))
+      << "still in " << gear_of(session.latest()) << ", fault " << session.latest().fault;
+  const CommandResult bad = session.set_gearbox("no-such-gearbox");
+  EXPECT_FALSE(bad.ok);
+  EXPECT_FALSE(bad.conflict);
+  EXPECT_FALSE(bad.error.empty());
+  EXPECT_EQ(session.gearbox()->name, c514);
+}
+
+TEST(LiveSession, InjectedFaultLatchesItsCauseWithZeroForceAndResetRecovers) {
+  LiveSession session(test_options());
+  session.start();
+  ASSERT_TRUE(eventually([&] { return session.latest().ramp_scale >= 1.0; }));
+  ASSERT_TRUE(session.inject_fault(control::FaultCause::DriveFault).ok);
+  ASSERT_TRUE(eventually([&] { return std::string(session.latest().fault) == "drive_fault"; }));
+  ASSERT_TRUE(eventually([&] {
+    const LiveFrame frame = session.latest();
+    return frame.commanded_force_n.x == 0.0 && frame.commanded_force_n.y == 0.0;
+  }));
+  EXPECT_STREQ(session.latest().lifecycle, "fault");
+  EXPECT_TRUE(session.shift_to("1").conflict) << "no shifting while a fault is latched";
+  ASSERT_TRUE(session.reset().ok);
+  ASSERT_TRUE(eventually([&] { return std::string(session.latest().lifecycle) == "active"; }));
+  EXPECT_STREQ(session.latest().fault, "none");
+  EXPECT_TRUE(session.reset().conflict) << "nothing to reset";
+}
+
+TEST(LiveSession, StabilityMethodSwapsWhileRunningAndABadSpecChangesNothing) {
+  LiveSession session(test_options());
+  session.start();
+  ASSERT_TRUE(session.set_stability("fixed:b=20").ok);
+  EXPECT_EQ(session.stability(), "fixed:b=20");
+  ASSERT_TRUE(session.set_stability("mmbpa").ok);
+  const CommandResult bad = session.set_stability("tdpa:nonsense=1");
+  EXPECT_FALSE(bad.ok);
+  EXPECT_EQ(session.stability(), "mmbpa");
+  ASSERT_TRUE(eventually([&] { return std::string(session.latest().lifecycle) == "active"; }));
+  EXPECT_STREQ(session.latest().fault, "none");
+}
+
+TEST(LiveSession, PointerDragsTheKnobThroughItsSpringAndLetsGo) {
+  LiveSession session(test_options());
+  session.start();
+  ASSERT_TRUE(eventually([&] { return session.latest().ramp_scale >= 1.0; }));
+  const double target_m = 0.004;  // inside the neutral lane
+  ASSERT_TRUE(session.set_pointer(Vec2{0.0, target_m}).ok);
+  // The spring pulls the knob out of the neutral detent until the detent's
+  // force balances it: part of the way, with the hand's force along +y.
+  ASSERT_TRUE(eventually([&] { return session.latest().knob_position_m.y > 0.001; }))
+      << "knob at " << session.latest().knob_position_m.y;
+  EXPECT_LT(session.latest().knob_position_m.y, target_m + 0.0005);
+  EXPECT_GT(session.latest().operator_force_n.y, 0.0);
+  EXPECT_EQ(session.latest().operator_mode, OperatorMode::Pointer);
+  EXPECT_FALSE(session.set_pointer(Vec2{std::nan(""), 0.0}).ok);
+  ASSERT_TRUE(session.set_pointer(std::nullopt).ok);
+  ASSERT_TRUE(eventually([&] { return session.latest().operator_mode == OperatorMode::Idle; }));
+  EXPECT_STREQ(session.latest().fault, "none");
+}
+
+TEST(LiveSession, BadOptionsAreInputErrorsNamingTheOption) {
+  LiveOptions options = test_options();
+  options.gearbox = "no-such-gearbox";
+  EXPECT_THROW(LiveSession{options}, InputError);
+  options = test_options();
+  options.stability = "nonsense";
+  EXPECT_THROW(LiveSession{options}, InputError);
+  options = test_options();
+  options.grip = "nonsense";
+  EXPECT_THROW(LiveSession{options}, InputError);
+}
+
+}  // namespace
+}  // namespace gearshift::session
