@@ -266,7 +266,9 @@ struct LiveSession::Impl {
   std::array<Vec2, 2> workspace{};
   control::RealtimeSettings realtime_settings{};
 
-  // The profile of every gearbox generation (0: the one the rig started with).
+  // The profile of every gearbox generation (0: the one the rig started with),
+  // under its own mutex so that reads never wait for a command.
+  mutable std::mutex profiles_mutex;
   std::vector<std::shared_ptr<const gearbox::GearboxProfile>> profiles;
   std::unique_ptr<SimulationRig> rig;
   LiveOperator live_operator;
@@ -495,7 +497,7 @@ LiveFrame LiveSession::latest() const {
   frame.gearbox_generation = rt.generation;
   std::shared_ptr<const gearbox::GearboxProfile> profile;
   {
-    const std::lock_guard<std::mutex> lock(s.command_mutex);
+    const std::lock_guard<std::mutex> lock(s.profiles_mutex);
     if (rt.generation < s.profiles.size()) {
       profile = s.profiles[rt.generation];
     }
@@ -544,7 +546,7 @@ std::vector<TracePoint> LiveSession::trace_since(std::uint64_t since_tick,
 std::shared_ptr<const gearbox::GearboxProfile> LiveSession::gearbox() const {
   const Impl& s = *impl_;
   const std::uint32_t generation = s.newest_frame().generation;
-  const std::lock_guard<std::mutex> lock(s.command_mutex);
+  const std::lock_guard<std::mutex> lock(s.profiles_mutex);
   return s.profiles[std::min<std::size_t>(generation, s.profiles.size() - 1)];
 }
 
@@ -596,15 +598,21 @@ CommandResult LiveSession::set_gearbox(const std::string& name_or_path) {
   auto renderer = std::make_unique<render::GearboxRenderer>(*profile);
   // Start the new state machines where the knob is (ControlLoop swap rule).
   renderer->reset(s.newest_frame().sample.knob_position_m);
+  // The profile is addressable by its generation before the loop can take it.
+  {
+    const std::lock_guard<std::mutex> profiles_lock(s.profiles_mutex);
+    s.profiles.push_back(profile);
+  }
   const auto deadline = std::chrono::steady_clock::now() + kSwapWait;
   while (!s.rig->loop().request_renderer_swap(renderer.get())) {
     s.reclaim_locked();
     if (std::chrono::steady_clock::now() > deadline) {
+      const std::lock_guard<std::mutex> profiles_lock(s.profiles_mutex);
+      s.profiles.pop_back();
       return CommandResult::refused("an earlier gearbox change is still blending in");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
-  s.profiles.push_back(profile);
   s.renderers.push_back(std::move(renderer));
   return CommandResult::success();
 }
