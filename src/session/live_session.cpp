@@ -302,8 +302,8 @@ struct LiveSession::Impl {
   std::thread pump_thread;
   control::RunStats stats{};
   control::CycleTimingSummary timing_summary{};
+  mutable std::mutex realtime_mutex;  // realtime_report: written once by the control thread
   control::RealtimeReport realtime_report{};
-  std::string realtime_description{"not started"};
 
   const char* intern_gear_name(const std::string& name) const {
     const std::lock_guard<std::mutex> lock(names_mutex);
@@ -371,7 +371,9 @@ struct LiveSession::Impl {
 
   void run_control() {
     if (options.realtime) {
-      realtime_report = control::make_current_thread_realtime(realtime_settings);
+      control::RealtimeReport report = control::make_current_thread_realtime(realtime_settings);
+      const std::lock_guard<std::mutex> lock(realtime_mutex);
+      realtime_report = std::move(report);
     }
     control::SteadyClock clock;
     control::DriverSettings settings{};
@@ -461,6 +463,11 @@ bool LiveSession::running() const noexcept { return impl_->running.load(); }
 control::CycleTimingSummary LiveSession::timing_summary() const { return impl_->timing_summary; }
 
 std::uint64_t LiveSession::ticks() const noexcept { return impl_->stats.cycles; }
+
+control::RealtimeReport LiveSession::realtime_report() const {
+  const std::lock_guard<std::mutex> lock(impl_->realtime_mutex);
+  return impl_->realtime_report;
+}
 
 LiveInfo LiveSession::info() const {
   const Impl& s = *impl_;

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "control/fault.hpp"
+#include "control/realtime.hpp"
 #include "control/timing_stats.hpp"
 #include "core/vec.hpp"
 #include "gearbox/gearbox_profile.hpp"
@@ -169,6 +170,9 @@ class LiveSession final : public LiveControl {
   // After stop(): the cycle timing of the whole run, and its cycle count.
   control::CycleTimingSummary timing_summary() const;
   std::uint64_t ticks() const noexcept;
+  // What the control thread obtained of its real-time settings (after start()
+  // has returned and the thread has set itself up; complete after stop()).
+  control::RealtimeReport realtime_report() const;
 
   LiveInfo info() const override;
   LiveFrame latest() const override;

@@ -569,14 +569,16 @@ nlohmann::json histogram_json(const control::HistogramSummary& h) {
           {"max_us", h.max_us}, {"overflow", h.overflow}};
 }
 
-nlohmann::json timing_json(const control::CycleTimingSummary& t) {
+}  // namespace
+
+nlohmann::json to_json(const control::CycleTimingSummary& t) {
   return {{"wakeup_latency", histogram_json(t.wakeup_latency)},
           {"tick_duration", histogram_json(t.tick_duration)},
           {"period", histogram_json(t.period)},
           {"longest_overrun_run", t.longest_overrun_run}};
 }
 
-nlohmann::json realtime_json(const control::RealtimeReport& r) {
+nlohmann::json to_json(const control::RealtimeReport& r) {
   return {{"obtained",
            {{"sched_fifo", r.sched_fifo},
             {"priority", r.priority},
@@ -588,8 +590,6 @@ nlohmann::json realtime_json(const control::RealtimeReport& r) {
           {"kernel", r.kernel},
           {"preempt_rt", r.preempt_rt_kernel}};
 }
-
-}  // namespace
 
 nlohmann::json to_json(const SimulationResult& r) {
   using nlohmann::json;
@@ -620,8 +620,8 @@ nlohmann::json to_json(const SimulationResult& r) {
           {"realtime_factor", r.realtime_factor},
           {"overruns", r.overruns},
           {"missed_deadlines", r.missed_deadlines},
-          {"timing", r.realtime ? timing_json(r.timing) : json(nullptr)},
-          {"realtime", r.realtime ? realtime_json(r.realtime_report) : json(nullptr)},
+          {"timing", r.realtime ? to_json(r.timing) : json(nullptr)},
+          {"realtime", r.realtime ? to_json(r.realtime_report) : json(nullptr)},
           {"telemetry_dropped", r.telemetry_dropped},
           {"samples_logged", r.samples_logged},
           {"max_knob_force_n", r.max_knob_force_n},

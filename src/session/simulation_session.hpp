@@ -217,5 +217,9 @@ SimulationResult run_simulation(const SimulationOptions& options,
                                 const std::atomic<bool>* stop = nullptr);
 
 nlohmann::json to_json(const SimulationResult& result);
+// The cycle timing figures (microseconds) and what the control thread obtained
+// of its real-time settings, as the JSON summaries print them.
+nlohmann::json to_json(const control::CycleTimingSummary& timing);
+nlohmann::json to_json(const control::RealtimeReport& report);
 
 }  // namespace gearshift::session
