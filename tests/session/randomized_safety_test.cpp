@@ -59,8 +59,9 @@ class RecordingRenderer final : public render::Renderer {
 };
 
 constexpr int kRigs = 20;
-// 2000 runs in the optimized build (tests/randomized_budget.hpp).
-constexpr int kRunsPerRig = testing_support::randomized_runs(100, 10);
+// 2000 runs in the optimized and the ASan builds, 200 under TSan
+// (tests/randomized_budget.hpp).
+constexpr int kRunsPerRig = testing_support::randomized_runs_in_ci(100, 10);
 constexpr int kCyclesPerRun = 300;
 
 struct Totals {
