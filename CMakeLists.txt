@@ -57,6 +57,9 @@ if(GEARSHIFT_SANITIZE_THREAD)
 endif()
 target_include_directories(gearshift_options INTERFACE ${PROJECT_SOURCE_DIR}/src)
 
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(EmbedFiles)
+
 add_subdirectory(src)
 add_subdirectory(app)
 

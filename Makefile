@@ -4,7 +4,7 @@ SHELL := /bin/bash
 JOBS ?= $(shell nproc)
 GEARSHIFT := build/bin/gearshift
 
-.PHONY: all deps build debug asan test test-release test-asan check-format demo bench format lint clean
+.PHONY: all deps build build-cli debug asan test test-release test-asan check-format demo bench format lint clean
 
 all: build
 
@@ -14,6 +14,12 @@ deps:
 build: deps
 	@cmake --preset release >/dev/null
 	@cmake --build --preset release -j $(JOBS)
+
+# The CLI and the benchmarks only (what `make demo` and `make test` need of
+# the optimized tree; `make build` adds the optimized tests).
+build-cli: deps
+	@cmake --preset release >/dev/null
+	@cmake --build --preset release -j $(JOBS) --target gearshift gearshift_bench
 
 debug: deps
 	@cmake --preset debug >/dev/null
@@ -41,26 +47,38 @@ test-tsan: tsan
 check-format:
 	@bash scripts/check-format.sh
 
-# Every test, optimized, again under AddressSanitizer + UBSan and again under
-# ThreadSanitizer, plus the formatting and clang-tidy checks.
-test: check-format test-release lint test-asan test-tsan
+# The formatting and clang-tidy checks, the optimized build (CLI and
+# benchmarks: -O2 raises warnings of its own), then every test under
+# AddressSanitizer + UBSan and again under ThreadSanitizer. The optimized
+# tests (the randomized ones at their full counts) are `make test-release`.
+test: check-format lint build-cli test-asan test-tsan
 
-demo: build
+demo: build-cli
 	@mkdir -p out
 	@$(GEARSHIFT) simulate --gearbox c635 --grip firm --method tdpa --log out/demo.csv
 	@echo "demo: telemetry log in out/demo.csv (columns: docs/telemetry.md)"
+	@$(GEARSHIFT) report out/demo.csv --recording data/recordings/c635-static.csv --profile c635 -o out/report
+	@echo "demo: report in out/report/report.html"
 
 # The Google Benchmark suite, then the control thread's wake-up latency next
-# to cyclictest's at the same rate and priority (scripts/bench-latency.sh).
-bench: build
+# to cyclictest's at the same rate and priority (scripts/bench-latency.sh),
+# and the control timing with the dashboard open (scripts/bench-dashboard.sh).
+bench: build-cli
 	@$(GEARSHIFT)_bench --benchmark_counters_tabular=true
 	@bash scripts/bench-latency.sh $(GEARSHIFT)
+	@bash scripts/bench-dashboard.sh $(GEARSHIFT)
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs -r clang-format -i
 
-lint: build
-	@git ls-files 'src/*.cpp' 'app/*.cpp' | xargs -r -P $(JOBS) -n 1 clang-tidy -p build --quiet \
+# clang-tidy on every library source, and on the CLI through its unity
+# source (CLI11 is parsed once, not once per command file; the diagnostics
+# still name the command files). Needs only the configured release tree.
+APP_UNITY := build/app/CMakeFiles/gearshift.dir/Unity/unity_0_cxx.cxx
+lint: deps
+	@cmake --preset release >/dev/null
+	@{ git ls-files 'src/*.cpp' | xargs -r -P $(JOBS) -n 1 clang-tidy -p build --quiet; \
+	   clang-tidy -p build --quiet --checks=-bugprone-suspicious-include $(APP_UNITY); } \
 	  >/tmp/gearshift-tidy.log 2>&1 || { grep -v 'warnings generated' /tmp/gearshift-tidy.log; exit 1; }
 	@echo "lint: clang-tidy clean"
 

@@ -29,7 +29,7 @@ int run(int argc, char** argv) {
       "gearshift: real-time control of a haptic gearshift lever.\n"
       "Runs closed-loop sessions on the built-in simulated lever.",
       "gearshift"};
-  app.set_version_flag("--version", std::string("gearshift 0.1.0"));
+  app.set_version_flag("--version", std::string("gearshift ") + GEARSHIFT_VERSION);
   app.require_subcommand(1, 1);
   app.fallthrough(false);
 
@@ -43,6 +43,8 @@ int run(int argc, char** argv) {
   add_extract_command(app, action);
   add_validate_command(app, action);
   add_latency_command(app, action);
+  add_serve_command(app, action);
+  add_report_command(app, action);
 
   try {
     app.parse(argc, argv);

@@ -20,7 +20,19 @@ packages=(
   libtomlplusplus-dev
   nlohmann-json3-dev
   rt-tests
+  # The dashboard's HTTP server (a single header), the report's plots and the
+  # browser tests' Chromium (driven by npm playwright-core, below).
+  libcpp-httplib-dev
+  python3-numpy
+  python3-matplotlib
+  chromium
 )
+
+# Node.js and npm for the browser tests: Debian's packages unless a node and
+# an npm are already on the PATH (e.g. from NodeSource).
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 
 missing=()
 for package in "${packages[@]}"; do
@@ -30,8 +42,20 @@ for package in "${packages[@]}"; do
   fi
 done
 
+# playwright-core for the browser tests, at the version tests/browser/
+# package-lock.json pins (no browser download: the tests use Debian's Chromium).
+install_node_modules() {
+  local browser_dir
+  browser_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/tests/browser"
+  if [[ -f "$browser_dir/package-lock.json" && ! -d "$browser_dir/node_modules/playwright-core" ]]; then
+    echo "install-deps: npm ci in tests/browser"
+    PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --prefix "$browser_dir" --no-audit --no-fund --loglevel=error
+  fi
+}
+
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install-deps: all ${#packages[@]} packages present"
+  install_node_modules
   exit 0
 fi
 
@@ -49,4 +73,5 @@ export DEBIAN_FRONTEND=noninteractive
 "${sudo_cmd[@]}" apt-get update -qq
 "${sudo_cmd[@]}" env DEBIAN_FRONTEND=noninteractive \
   apt-get install -y -qq --no-install-recommends "${missing[@]}"
+install_node_modules
 echo "install-deps: done"

@@ -5,6 +5,7 @@
 #   sim, control <- io <- session <- app (CLI)
 #   core <- fit;  core <- physics (the lumped gearbox model behind the recorder)
 #   fit, io <- extract <- app
+#   session <- serve (the dashboard's HTTP server) <- app;  session, extract <- report <- app
 add_library(gearshift_core INTERFACE)
 target_link_libraries(gearshift_core INTERFACE gearshift_options)
 
@@ -52,3 +53,30 @@ add_subdirectory(session)
 file(GLOB GEARSHIFT_EXTRACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/extract/*.cpp)
 add_library(gearshift_extract STATIC ${GEARSHIFT_EXTRACT_SOURCES})
 target_link_libraries(gearshift_extract PUBLIC gearshift_fit gearshift_io gearshift_session fmt::fmt)
+
+# The dashboard: HTTP server and the page it serves, embedded from
+# web/dashboard/. Debian builds cpp-httplib as a compiled library with
+# OpenSSL, zlib and Brotli support; its pkg-config file carries the macros
+# that must match the library's class layout, and the library itself.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+file(GLOB GEARSHIFT_WEB_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/web/dashboard/*)
+gearshift_embed_files(GEARSHIFT_WEB_ASSETS_CPP HEADER serve/web_assets.hpp
+  NAMESPACE gearshift::serve FUNCTION web_assets BASE ${PROJECT_SOURCE_DIR}/web/dashboard
+  FILES ${GEARSHIFT_WEB_FILES})
+file(GLOB GEARSHIFT_SERVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/*.cpp)
+add_library(gearshift_serve STATIC ${GEARSHIFT_SERVE_SOURCES} ${GEARSHIFT_WEB_ASSETS_CPP})
+target_link_libraries(gearshift_serve PUBLIC gearshift_session PkgConfig::CPP_HTTPLIB
+  nlohmann_json::nlohmann_json fmt::fmt Threads::Threads)
+
+# Reports: the figures' data computed here, the plots drawn by Debian's
+# matplotlib from a script embedded from src/report/python/.
+file(GLOB GEARSHIFT_REPORT_SCRIPTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/report/python/*.py)
+gearshift_embed_files(GEARSHIFT_REPORT_SCRIPTS_CPP HEADER report/report_scripts.hpp
+  NAMESPACE gearshift::report FUNCTION report_scripts BASE ${CMAKE_CURRENT_SOURCE_DIR}/report/python
+  FILES ${GEARSHIFT_REPORT_SCRIPTS})
+file(GLOB GEARSHIFT_REPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/report/*.cpp)
+add_library(gearshift_report STATIC ${GEARSHIFT_REPORT_SOURCES} ${GEARSHIFT_REPORT_SCRIPTS_CPP})
+target_link_libraries(gearshift_report PUBLIC gearshift_session gearshift_extract
+  nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_definitions(gearshift_report PUBLIC GEARSHIFT_VERSION="${PROJECT_VERSION}")

@@ -249,6 +249,22 @@ RealtimeReport run_on_realtime_thread(
   return report;
 }
 
+bool keep_current_thread_off_cpu(int cpu) {
+  if (cpu < 0 || cpu >= CPU_SETSIZE) {
+    return false;
+  }
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (pthread_getaffinity_np(pthread_self(), sizeof(set), &set) != 0) {
+    return false;
+  }
+  CPU_CLR(static_cast<std::size_t>(cpu), &set);
+  if (CPU_COUNT(&set) == 0) {
+    return false;  // that was the only CPU allowed
+  }
+  return pthread_setaffinity_np(pthread_self(), sizeof(set), &set) == 0;
+}
+
 std::string describe(const RealtimeReport& report) {
   std::string text = report.sched_fifo ? "SCHED_FIFO priority " + std::to_string(report.priority)
                                        : std::string("normal scheduling");

@@ -68,6 +68,14 @@ RealtimeReport run_on_realtime_thread(
     const RealtimeSettings& settings, const std::function<void()>& body,
     const std::function<void(const RealtimeReport&)>& on_started = {});
 
+// Keeps the calling thread, and every thread it creates from now on, off
+// `cpu` (its affinity mask without that CPU), so the control thread pinned
+// there (RealtimeSettings::cpu) runs alone on it: the live session's HTTP,
+// pump and main threads then never share its core or its cache. Returns
+// false, and changes nothing, when there is no other CPU to run on or the
+// mask cannot be set. Call it before the other threads start.
+bool keep_current_thread_off_cpu(int cpu);
+
 // One line for people: "SCHED_FIFO priority 80, memory locked, CPU 1, stack
 // pre-faulted (256 KiB)" or "normal scheduling, memory not locked, ...".
 std::string describe(const RealtimeReport& report);

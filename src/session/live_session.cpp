@@ -377,6 +377,7 @@ struct LiveSession::Impl {
     }
     control::SteadyClock clock;
     control::DriverSettings settings{};
+    settings.max_consecutive_overruns = options.max_consecutive_overruns;
     control::WallClockDriver driver(rig->loop(), clock, &hook, settings);
     hook.set_timing(&driver.timing());
     if (options.enable_on_start) {

@@ -54,7 +54,7 @@ struct LiveFrame {
   double ramp_scale{0.0};    // soft start 0..1
   // The gearbox state machines (gearbox/state_machines.hpp).
   const char* gear{nullptr};  // engaged gear's name, null in neutral
-  const char* selection_state{"free_in_lane"};
+  const char* selection_state{"free-in-lane"};
   const char* engagement_state{"neutral"};
   std::uint32_t gearbox_generation{0};  // +1 for every gearbox change taken
   // Cycle timing so far (wall clock).
@@ -150,6 +150,10 @@ struct LiveOptions {
   int realtime_priority{80};
   int realtime_cpu{-1};
   bool test_hooks{false};
+  // This many overruns in a row latch OverrunBurst (control/drivers.hpp);
+  // 0: never. Tests on a loaded machine without real-time scheduling turn it
+  // off: an ordinary thread there misses whole bursts of deadlines.
+  int max_consecutive_overruns{5};
   // Enable the drives (soft start) as soon as the loop runs.
   bool enable_on_start{true};
 };

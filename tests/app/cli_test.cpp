@@ -19,6 +19,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "cli_process.hpp"
 #include "control/fault.hpp"
 #include "io/fault_dump.hpp"
 
@@ -26,18 +27,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliResult {
-  int status{-1};
-  std::string out;
-  std::string err;
-};
+using gearshift::testing_support::CliResult;
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string slurp(const fs::path& path) { return gearshift::testing_support::read_text(path); }
 
 fs::path scratch_dir() {
   const fs::path dir = fs::path(::testing::TempDir()) /
@@ -53,59 +45,14 @@ fs::path scratch_dir() {
 // slow start (sanitizer builds, a loaded machine) cannot starve the run.
 CliResult run_cli(const std::vector<std::string>& args, double sigint_after_s = -1.0,
                   int signal_number = SIGINT, const fs::path& wait_for_log = {}) {
-  const fs::path dir = scratch_dir();
-  const fs::path out_path = dir / "stdout.txt";
-  const fs::path err_path = dir / "stderr.txt";
-  std::vector<std::string> argv_storage{GEARSHIFT_CLI_PATH};
-  argv_storage.insert(argv_storage.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : argv_storage) {
-    argv.push_back(a.data());
-  }
-  argv.push_back(nullptr);
-
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int out_fd = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err_fd = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(out_fd, 1);
-    ::dup2(err_fd, 2);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  if (sigint_after_s >= 0.0) {
-    if (!wait_for_log.empty()) {
-      const fs::path partial = wait_for_log.string() + ".partial";
-      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-      while (std::chrono::steady_clock::now() < give_up) {
-        std::ifstream in(partial);
-        const std::string text((std::istreambuf_iterator<char>(in)),
-                               std::istreambuf_iterator<char>());
-        if (std::count(text.begin(), text.end(), '\n') > 200) {
-          break;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-    }
-    std::this_thread::sleep_for(std::chrono::duration<double>(sigint_after_s));
-    ::kill(pid, signal_number);
-  }
-  int wait_status = 0;
-  ::waitpid(pid, &wait_status, 0);
-  CliResult result;
-  result.status = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : 128 + WTERMSIG(wait_status);
-  result.out = slurp(out_path);
-  result.err = slurp(err_path);
-  return result;
+  gearshift::testing_support::CliOptions options;
+  options.signal_after_s = sigint_after_s;
+  options.signal_number = signal_number;
+  options.wait_for_log = wait_for_log;
+  return gearshift::testing_support::run_process(GEARSHIFT_CLI_PATH, args, scratch_dir(), options);
 }
 
-int line_count(const std::string& text) {
-  int lines = 0;
-  for (const char c : text) {
-    lines += c == '\n' ? 1 : 0;
-  }
-  return lines;
-}
+int line_count(const std::string& text) { return gearshift::testing_support::count_lines(text); }
 
 void expect_one_line_error(const CliResult& r, const std::string& needle) {
   EXPECT_EQ(r.status, 2) << r.err;

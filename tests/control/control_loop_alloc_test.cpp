@@ -216,6 +216,9 @@ TEST(TickAllocation, LiveSessionRunningAShiftAllocatesNothingOnAnyThread) {
   options.gearbox = "c635";
   options.stability = "tdpa";
   options.realtime = false;
+  // Sanitizer builds on a loaded 2-core runner miss deadline bursts on an
+  // ordinary thread: no overrun_burst latch in these tests.
+  options.max_consecutive_overruns = 0;
   gearshift::session::LiveSession live(options);
   live.start();
   std::this_thread::sleep_for(std::chrono::milliseconds(400));  // soft start done

@@ -23,6 +23,9 @@ LiveOptions test_options() {
   options.gearbox = "c635";
   options.stability = "tdpa";
   options.realtime = false;  // an ordinary thread: tests run unprivileged
+  // Sanitizer builds on a loaded 2-core runner miss deadline bursts on an
+  // ordinary thread: no overrun_burst latch in these tests.
+  options.max_consecutive_overruns = 0;
   options.test_hooks = true;
   return options;
 }

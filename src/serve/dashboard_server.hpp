@@ -1,0 +1,55 @@
+// The dashboard's HTTP server (docs/dashboard.md): serves the embedded page
+// and the JSON API over a session::LiveControl, on a thread of its own (and
+// httplib's worker pool). Reads only call LiveControl's read methods, which
+// never wait for the control thread; every write needs the token and is
+// validated completely (serve/api.hpp) before anything reaches the session.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/embedded_file.hpp"
+#include "session/live_session.hpp"
+
+namespace gearshift::serve {
+
+struct DashboardServerOptions {
+  std::string bind_address{"127.0.0.1"};
+  int port{0};             // 0: any free port (port() says which)
+  std::string token;       // empty: a fresh make_token()
+  bool test_hooks{false};  // POST /api/test/fault exists
+  // The page and its assets; null: the embedded web/dashboard/ (web_assets()).
+  // Must outlive the server.
+  const std::vector<EmbeddedFile>* assets{nullptr};
+};
+
+class DashboardServer {
+ public:
+  using Options = DashboardServerOptions;
+
+  // `control` must outlive the server. Binds nothing yet.
+  DashboardServer(session::LiveControl& control, Options options);
+  DashboardServer(const DashboardServer&) = delete;
+  DashboardServer& operator=(const DashboardServer&) = delete;
+  ~DashboardServer();  // stop()
+
+  // Binds and starts answering on its own thread; returns once it listens.
+  // Throws InputError("--port", ...) when the port is taken or not allowed,
+  // InputError("--bind", ...) when the address cannot be bound.
+  void start();
+  // The bound port (after start()).
+  int port() const noexcept;
+  const std::string& token() const noexcept;
+  // Stops listening, finishes the requests in flight and joins; idempotent.
+  void stop();
+
+  // 128 random bits from std::random_device, as 32 lowercase hex digits.
+  static std::string make_token();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace gearshift::serve

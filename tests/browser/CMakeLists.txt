@@ -1,0 +1,16 @@
+# Browser tests: Playwright's playwright-core (npm, tests/browser/package.json,
+# installed by scripts/install-deps.sh) driving Debian's Chromium headless
+# against `gearshift serve` on loopback and against the report opened from
+# disk. Screenshots go to <build>/test-artifacts/browser/.
+file(GLOB GEARSHIFT_BROWSER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.test.mjs)
+if(GEARSHIFT_BROWSER_TESTS)
+  find_program(GEARSHIFT_NODE node REQUIRED)
+  foreach(test_file IN LISTS GEARSHIFT_BROWSER_TESTS)
+    get_filename_component(name ${test_file} NAME_WE)
+    add_test(NAME browser_${name}
+             COMMAND ${GEARSHIFT_NODE} --test --test-reporter=spec ${test_file})
+    set_tests_properties(browser_${name} PROPERTIES
+      ENVIRONMENT "GEARSHIFT_CLI=$<TARGET_FILE:gearshift>;GEARSHIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR};GEARSHIFT_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts/browser"
+      TIMEOUT 300 COST 5000)
+  endforeach()
+endif()

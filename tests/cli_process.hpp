@@ -1,0 +1,99 @@
+// Runs the gearshift binary as a child process for end-to-end tests: stdout
+// and stderr into files, an optional environment on top of this process's,
+// an optional signal after a delay. Shared by tests/app and tests/report.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace gearshift::testing_support {
+
+struct CliResult {
+  int status{-1};  // exit status, or 128 + the signal that ended it
+  std::string out;
+  std::string err;
+};
+
+struct CliOptions {
+  std::vector<std::pair<std::string, std::string>> environment;
+  // >= 0: send `signal_number` this long after the start (or after
+  // `wait_for_log` holds 200 rows, so a slow start cannot starve the run).
+  double signal_after_s{-1.0};
+  int signal_number{SIGINT};
+  std::filesystem::path wait_for_log;  // LOG (read as LOG.partial while it runs)
+};
+
+inline std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+inline int count_lines(const std::string& text) {
+  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+}
+
+// Runs `executable args...`, its output kept in `io_dir` (created).
+inline CliResult run_process(const std::string& executable, const std::vector<std::string>& args,
+                             const std::filesystem::path& io_dir, const CliOptions& options = {}) {
+  static int counter = 0;
+  std::filesystem::create_directories(io_dir);
+  const std::filesystem::path out_path = io_dir / ("stdout" + std::to_string(counter) + ".txt");
+  const std::filesystem::path err_path = io_dir / ("stderr" + std::to_string(counter) + ".txt");
+  ++counter;
+  std::vector<std::string> storage{executable};
+  storage.insert(storage.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : storage) {
+    argv.push_back(a.data());
+  }
+  argv.push_back(nullptr);
+
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    for (const auto& [key, value] : options.environment) {
+      ::setenv(key.c_str(), value.c_str(), 1);
+    }
+    const int out_fd = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err_fd = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(out_fd, 1);
+    ::dup2(err_fd, 2);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  if (options.signal_after_s >= 0.0) {
+    if (!options.wait_for_log.empty()) {
+      const std::filesystem::path partial = options.wait_for_log.string() + ".partial";
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+      while (std::chrono::steady_clock::now() < give_up && count_lines(read_text(partial)) <= 200) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(options.signal_after_s));
+    ::kill(pid, options.signal_number);
+  }
+  int wait_status = 0;
+  ::waitpid(pid, &wait_status, 0);
+  CliResult result;
+  result.status = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : 128 + WTERMSIG(wait_status);
+  result.out = read_text(out_path);
+  result.err = read_text(err_path);
+  return result;
+}
+
+}  // namespace gearshift::testing_support

@@ -1,0 +1,217 @@
+// `gearshift report` end to end (docs/report.md): the binary writes
+// report.html and a non-empty PNG per figure, replaces only an earlier
+// report, and fails with one line and nothing written on a bad log (exit 2)
+// or a missing python / matplotlib (exit 1).
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "cli_process.hpp"
+#include "io/recording.hpp"
+#include "report/telemetry_log.hpp"
+
+namespace report_cli_test {
+
+namespace fs = std::filesystem;
+
+using CliRun = gearshift::testing_support::CliResult;
+
+std::string read_file(const fs::path& path) { return gearshift::testing_support::read_text(path); }
+
+std::size_t count_lines(const std::string& text) {
+  return static_cast<std::size_t>(gearshift::testing_support::count_lines(text));
+}
+
+fs::path test_dir() {
+  const fs::path dir = fs::path(::testing::TempDir()) /
+                       ("gearshift_report_cli_" + std::to_string(::getpid()) + "_" +
+                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Runs the CLI with `env` set on top of this process's environment.
+CliRun run_cli(const std::vector<std::string>& args,
+               const std::vector<std::pair<std::string, std::string>>& env = {}) {
+  gearshift::testing_support::CliOptions options;
+  options.environment = env;
+  return gearshift::testing_support::run_process(
+      GEARSHIFT_CLI_PATH, args,
+      fs::path(::testing::TempDir()) / ("gearshift_report_cli_io_" + std::to_string(::getpid())),
+      options);
+}
+
+// A short session on c635 through the CLI: 1st and back.
+fs::path simulated_log(const fs::path& dir) {
+  const fs::path log = dir / "session.csv";
+  const CliRun run =
+      run_cli({"simulate", "--gearbox", "c635", "--grip", "firm", "--method", "tdpa", "--maneuver",
+               "sequence:N,1,N", "--fault-dump", "none", "--log", log.string()});
+  EXPECT_EQ(run.status, 0) << run.err;
+  return log;
+}
+
+// Nothing of the report may exist: neither the directory nor a partial one.
+void expect_nothing_written(const fs::path& report) {
+  EXPECT_FALSE(fs::exists(report));
+  for (const fs::directory_entry& entry : fs::directory_iterator(report.parent_path())) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_EQ(name.find(report.filename().string() + ".partial"), std::string::npos) << name;
+  }
+}
+
+// The small stability grid of these tests (the default is for the demo).
+const std::vector<std::string> kQuickStability = {"--zwidth-dampings", "2", "--zwidth-methods",
+                                                  "none"};
+
+TEST(ReportCli, WritesAnHtmlPageWithEveryFigureEmbeddedAndAPngOfEach) {
+  const fs::path dir = test_dir();
+  const fs::path log = simulated_log(dir);
+  // The log itself, as a recording, stands in for one (its overlay, the
+  // recording's time figure and the side-by-side metrics appear).
+  const fs::path recording = dir / "recording.csv";
+  gearshift::io::write_recording(
+      recording.string(),
+      gearshift::report::to_recording(gearshift::report::read_telemetry_log(log.string())));
+  const fs::path report = dir / "report";
+  std::vector<std::string> args = {"report",    log.string(), "--recording", recording.string(),
+                                   "--profile", "c635",       "-o",          report.string()};
+  args.insert(args.end(), kQuickStability.begin(), kQuickStability.end());
+  const CliRun run = run_cli(args);
+  ASSERT_EQ(run.status, 0) << run.err;
+  EXPECT_NE(run.out.find((report / "report.html").string()), std::string::npos) << run.out;
+
+  const nlohmann::json data = nlohmann::json::parse(read_file(report / "report-data.json"));
+  const std::string html = read_file(report / "report.html");
+  ASSERT_FALSE(html.empty());
+  std::size_t pngs = 0;
+  for (const nlohmann::json& figure : data.at("figures")) {
+    const std::string file = figure.at("file").get<std::string>();
+    const std::string png = read_file(report / file);
+    ASSERT_GT(png.size(), 1000U) << file;
+    EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << file;
+    EXPECT_NE(html.find("data-file=\"" + file + "\""), std::string::npos) << file;
+    ++pngs;
+  }
+  // Gear 1, the pattern, the log's and the recording's time figures, the Z-width.
+  EXPECT_EQ(pngs, 5U);
+  std::size_t embedded = 0;
+  for (std::size_t at = html.find("src=\"data:image/png;base64,"); at != std::string::npos;
+       at = html.find("src=\"data:image/png;base64,", at + 1)) {
+    ++embedded;
+  }
+  EXPECT_EQ(embedded, pngs);
+  // Self-contained: nothing to fetch, no scripts.
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_EQ(html.find("src=\"http"), std::string::npos);
+  EXPECT_EQ(html.find("href=\"http"), std::string::npos);
+  EXPECT_EQ(html.find("@import"), std::string::npos);
+  EXPECT_NE(html.find("id=\"stability-comparison\""), std::string::npos);
+  EXPECT_NE(html.find("id=\"rms-difference\""), std::string::npos);
+  EXPECT_NE(html.find("data-gear=\"1\""), std::string::npos);
+  expect_nothing_written(dir / "report.partial");  // the partial directory is gone
+}
+
+TEST(ReportCli, ReplacesAnEarlierReportButNoOtherDirectory) {
+  const fs::path dir = test_dir();
+  const fs::path log = simulated_log(dir);
+  const fs::path other = dir / "papers";
+  fs::create_directories(other);
+  std::ofstream(other / "draft.tex") << "keep me";
+  const CliRun refused = run_cli({"report", log.string(), "--no-stability", "-o", other.string()});
+  EXPECT_EQ(refused.status, 2);
+  EXPECT_EQ(count_lines(refused.err), 1U) << refused.err;
+  EXPECT_NE(refused.err.find("-o"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("not a gearshift report"), std::string::npos) << refused.err;
+  EXPECT_EQ(read_file(other / "draft.tex"), "keep me");
+
+  const fs::path earlier = dir / "report";
+  fs::create_directories(earlier);
+  std::ofstream(earlier / "report-data.json") << "{}";
+  std::ofstream(earlier / "stale.png") << "old";
+  const CliRun replaced = run_cli(
+      {"report", log.string(), "--profile", "c635", "--no-stability", "-o", earlier.string()});
+  ASSERT_EQ(replaced.status, 0) << replaced.err;
+  EXPECT_FALSE(fs::exists(earlier / "stale.png"));
+  EXPECT_TRUE(fs::exists(earlier / "report.html"));
+  EXPECT_TRUE(fs::exists(earlier / "force-gear-1.png"));
+}
+
+TEST(ReportCli, ABadLogExitsTwoWithOneLineNamingTheFileAndLineAndWritesNothing) {
+  const fs::path dir = test_dir();
+  const fs::path log = simulated_log(dir);
+  std::string text = read_file(log);
+  // Line 3 (the second data row): its time becomes text.
+  const std::size_t line3 = text.find('\n', text.find('\n') + 1) + 1;
+  const std::size_t time_field = text.find(',', line3) + 1;
+  text.replace(time_field, text.find(',', time_field) - time_field, "soon");
+  const fs::path bad = dir / "bad.csv";
+  std::ofstream(bad) << text;
+  const fs::path report = dir / "report";
+  const CliRun run = run_cli({"report", bad.string(), "-o", report.string()});
+  EXPECT_EQ(run.status, 2);
+  EXPECT_EQ(count_lines(run.err), 1U) << run.err;
+  EXPECT_NE(run.err.find(bad.string() + ":3:"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("time_s"), std::string::npos) << run.err;
+  expect_nothing_written(report);
+}
+
+TEST(ReportCli, ARecordingGivenAsTheLogExitsTwoOnItsHeader) {
+  const fs::path dir = test_dir();
+  const fs::path log = simulated_log(dir);
+  gearshift::io::Recording recording =
+      gearshift::report::to_recording(gearshift::report::read_telemetry_log(log.string()));
+  recording.add_meta("gearbox", "c635");
+  const fs::path recording_path = dir / "recording.csv";
+  gearshift::io::write_recording(recording_path.string(), recording);
+  const fs::path report = dir / "report";
+  const CliRun run = run_cli({"report", recording_path.string(), "-o", report.string()});
+  EXPECT_EQ(run.status, 2);
+  EXPECT_EQ(count_lines(run.err), 1U) << run.err;
+  // Line 2: the header, after the metadata line.
+  EXPECT_NE(run.err.find(recording_path.string() + ":2:"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("header"), std::string::npos) << run.err;
+  expect_nothing_written(report);
+}
+
+TEST(ReportCli, AMissingPythonExitsOneWithOneLineAndWritesNothing) {
+  const fs::path dir = test_dir();
+  const fs::path log = simulated_log(dir);
+  const fs::path report = dir / "report";
+  const CliRun run = run_cli({"report", log.string(), "--no-stability", "-o", report.string()},
+                             {{"GEARSHIFT_PYTHON", "/nonexistent"}});
+  EXPECT_EQ(run.status, 1);
+  EXPECT_EQ(count_lines(run.err), 1U) << run.err;
+  EXPECT_NE(run.err.find("/nonexistent"), std::string::npos) << run.err;
+  expect_nothing_written(report);
+}
+
+TEST(ReportCli, AMissingMatplotlibExitsOneWithOneLineAndWritesNothing) {
+  const fs::path dir = test_dir();
+  const fs::path log = simulated_log(dir);
+  // A matplotlib package first on the path that fails to import, as a
+  // python3 without it would.
+  fs::create_directories(dir / "hide" / "matplotlib");
+  std::ofstream(dir / "hide" / "matplotlib" / "__init__.py")
+      << "raise ImportError(\"No module named 'matplotlib'\")\n";
+  const fs::path report = dir / "report";
+  const CliRun run = run_cli(
+      {"report", log.string(), "--profile", "c635", "--no-stability", "-o", report.string()},
+      {{"PYTHONPATH", (dir / "hide").string()}});
+  EXPECT_EQ(run.status, 1);
+  EXPECT_EQ(count_lines(run.err), 1U) << run.err;
+  EXPECT_NE(run.err.find("matplotlib"), std::string::npos) << run.err;
+  expect_nothing_written(report);
+}
+
+}  // namespace report_cli_test
