@@ -7,6 +7,12 @@ if(GEARSHIFT_BROWSER_TESTS)
   find_program(GEARSHIFT_NODE node REQUIRED)
   foreach(test_file IN LISTS GEARSHIFT_BROWSER_TESTS)
     get_filename_component(name ${test_file} NAME_WE)
+    # `gearshift report` runs on one thread: under ThreadSanitizer its browser
+    # test (46 s there: the demo session's stability experiments) finds nothing
+    # the ASan tree's run does not; the dashboard's test (threads) runs in both.
+    if(GEARSHIFT_SANITIZE_THREAD AND name STREQUAL "report")
+      continue()
+    endif()
     add_test(NAME browser_${name}
              COMMAND ${GEARSHIFT_NODE} --test --test-reporter=spec ${test_file})
     set_tests_properties(browser_${name} PROPERTIES
