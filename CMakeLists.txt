@@ -57,6 +57,14 @@ if(GEARSHIFT_SANITIZE_THREAD)
 endif()
 target_include_directories(gearshift_options INTERFACE ${PROJECT_SOURCE_DIR}/src)
 
+# The libraries compile in unity batches too: make test compiles src/ in three
+# trees (optimized, ASan+UBSan, TSan) on 2 cores, and every source parses the
+# same standard, fmt, JSON and TOML headers; clang-tidy lints the batches.
+if(GEARSHIFT_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(EmbedFiles)
 

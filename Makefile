@@ -71,15 +71,15 @@ bench: build-cli
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs -r clang-format -i
 
-# clang-tidy on every library source, and on the CLI through its unity
-# source (CLI11 is parsed once, not once per command file; the diagnostics
-# still name the command files). Needs only the configured release tree.
-APP_UNITY := build/app/CMakeFiles/gearshift.dir/Unity/unity_0_cxx.cxx
+# clang-tidy on every library and CLI source as the build compiles it: the
+# unity batches (headers parsed once per batch, not once per file; the
+# diagnostics still name the source files) and the sources compiled alone
+# (scripts/lint-sources.sh). Needs only the configured release tree.
 lint: deps
 	@cmake --preset release >/dev/null
-	@{ git ls-files 'src/*.cpp' | xargs -r -P $(JOBS) -n 1 clang-tidy -p build --quiet; \
-	   clang-tidy -p build --quiet --checks=-bugprone-suspicious-include $(APP_UNITY); } \
-	  >/tmp/gearshift-tidy.log 2>&1 || { grep -v 'warnings generated' /tmp/gearshift-tidy.log; exit 1; }
+	@bash scripts/lint-sources.sh build | xargs -r -P $(JOBS) -n 1 clang-tidy -p build --quiet \
+	  --checks=-bugprone-suspicious-include >/tmp/gearshift-tidy.log 2>&1 \
+	  || { grep -v 'warnings generated' /tmp/gearshift-tidy.log; exit 1; }
 	@echo "lint: clang-tidy clean"
 
 clean:

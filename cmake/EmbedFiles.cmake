@@ -14,5 +14,8 @@ function(gearshift_embed_files out_var)
     DEPENDS ${ARG_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
     COMMENT "Embedding ${ARG_FUNCTION}"
     VERBATIM)
+  # Generated at build time: kept out of unity batches, so that clang-tidy can
+  # lint the batches of a tree that is configured but not built yet.
+  set_source_files_properties(${output} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   set(${out_var} ${output} PARENT_SCOPE)
 endfunction()

@@ -20,10 +20,10 @@
 namespace gearshift::fit {
 namespace {
 
-constexpr const char* kWhere = "fit";
+constexpr const char* kCubicFitWhere = "fit";
 
 gearbox::Curve cubic_curve(const std::vector<double>& knots_x, const std::vector<double>& knots_y) {
-  return gearbox::Curve(knots_x, knots_y, gearbox::Interpolation::MonotoneCubic, kWhere);
+  return gearbox::Curve(knots_x, knots_y, gearbox::Interpolation::MonotoneCubic, kCubicFitWhere);
 }
 
 double sse_of(const gearbox::Curve& curve, const std::vector<double>& x,
@@ -80,17 +80,19 @@ bool solve_dense(std::vector<double> a, std::vector<double> b, std::vector<doubl
 MonotoneCubicFit refine_monotone_cubic(const std::vector<double>& x, const std::vector<double>& y,
                                        const PiecewiseLinearFit& start) {
   if (x.size() != y.size()) {
-    throw InputError(kWhere, fmt::format("x has {} values but y has {} (expected equal lengths)",
-                                         x.size(), y.size()));
+    throw InputError(
+        kCubicFitWhere,
+        fmt::format("x has {} values but y has {} (expected equal lengths)", x.size(), y.size()));
   }
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!std::isfinite(x[i]) || !std::isfinite(y[i])) {
-      throw InputError(
-          kWhere, fmt::format("point {} is ({}, {}) (expected finite numbers)", i, x[i], y[i]));
+      throw InputError(kCubicFitWhere, fmt::format("point {} is ({}, {}) (expected finite numbers)",
+                                                   i, x[i], y[i]));
     }
   }
   if (start.knots_x.size() < 2 || start.knots_x.size() != start.knots_y.size()) {
-    throw InputError(kWhere, "the starting fit has no knots (expected a piecewise-linear fit)");
+    throw InputError(kCubicFitWhere,
+                     "the starting fit has no knots (expected a piecewise-linear fit)");
   }
   MonotoneCubicFit fit;
   fit.segments = start.knots_x.size() - 1;

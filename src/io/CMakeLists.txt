@@ -31,3 +31,9 @@ add_library(gearshift_io STATIC
   ${GEARSHIFT_EMBEDDED_PRESETS_CPP})
 target_link_libraries(gearshift_io PUBLIC
   gearshift_sim gearshift_control gearshift_gearbox gearshift_physics tomlplusplus::tomlplusplus fmt::fmt Threads::Threads)
+# File-local names that clash with a neighbour's in a unity batch.
+set_source_files_properties(gearbox_model_loader.cpp gearbox_writer.cpp gearbox_loader.cpp
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+# Generated at build time: out of the batches, so that clang-tidy can lint a
+# tree that is only configured.
+set_source_files_properties(${GEARSHIFT_EMBEDDED_PRESETS_CPP} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

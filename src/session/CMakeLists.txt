@@ -3,3 +3,7 @@ add_library(gearshift_session STATIC simulation_session.cpp stability_experiment
   recorder.cpp replay.cpp shift_quality.cpp live_session.cpp)
 target_link_libraries(gearshift_session PUBLIC gearshift_io gearshift_sim gearshift_control
   nlohmann_json::nlohmann_json fmt::fmt)
+# File-local names that clash with a neighbour's in a unity batch, or a class
+# holding anonymous-namespace types (live_session.cpp): compiled alone.
+set_source_files_properties(replay.cpp shift_quality.cpp live_session.cpp
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -51,7 +51,7 @@ constexpr const char* kPushForm = "push:AXIS:FORCE_N[:RAMP_S]";
 constexpr const char* kPressForm = "press:AXIS:FORCE_N[:HOLD_S[:DITHER_N[:DITHER_HZ]]]";
 constexpr const char* kSequenceForm = "sequence:G1,G2,...";
 
-std::string format_number(double value) {
+std::string format_4g(double value) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.4g", value);
   return buffer;
@@ -99,7 +99,7 @@ struct StepContext {
 
   void require(bool in_range, const char* name, double value, const std::string& range) const {
     if (!in_range) {
-      fail(std::string(name) + " " + format_number(value) + " is out of range: expected " + range +
+      fail(std::string(name) + " " + format_4g(value) + " is out of range: expected " + range +
            " in " + form);
     }
   }
@@ -246,7 +246,7 @@ void compile_sweep(const StepContext& step, const std::vector<std::string_view>&
   }
   const double peak_speed_m_s = 4.0 * kMinJerkPeakRate * amplitude_m / period_s;
   if (peak_speed_m_s > kMaxSpeedM_S) {
-    step.fail("peak speed 7.5 AMPLITUDE_M / PERIOD_S = " + format_number(peak_speed_m_s) +
+    step.fail("peak speed 7.5 AMPLITUDE_M / PERIOD_S = " + format_4g(peak_speed_m_s) +
               " m/s is above 3 m/s: expected a longer PERIOD_S or a smaller AMPLITUDE_M in " +
               step.form);
   }
