@@ -2,7 +2,8 @@
 # The translation units `make lint` gives clang-tidy: every library and CLI
 # source as the build compiles it, i.e. the unity batches of the release
 # tree's compile_commands.json (CMake's unity build) and the sources compiled
-# alone; tests and benchmarks are not linted. One path per line.
+# alone; not the tests, the benchmarks or the generated sources (embedded
+# files, written only when the tree is built). One path per line.
 set -euo pipefail
 build=${1:-build}
 python3 - "$build/compile_commands.json" <<'PY'
@@ -13,6 +14,7 @@ for entry in json.load(open(sys.argv[1])):
     parts = path.split(os.sep)
     if parts[0] in ("src", "app"):
         print(path)
-    elif parts[0] == os.path.basename(root) and len(parts) > 1 and parts[1] in ("src", "app"):
+    elif (parts[0] == os.path.basename(root) and len(parts) > 1 and parts[1] in ("src", "app")
+          and "Unity" in parts):
         print(path)
 PY
