@@ -10,6 +10,9 @@
 // test` itself carries that acceptance evidence.
 #pragma once
 
+#include <cstddef>
+#include <vector>
+
 namespace gearshift::testing_support {
 
 #if defined(__SANITIZE_THREAD__)
@@ -39,6 +42,22 @@ constexpr int randomized_runs_in_ci(int full, int floor = 50) noexcept {
     return full;
   }
   return full / 10 > floor ? full / 10 : (floor < full ? floor : full);
+}
+
+// The cases of a parameter sweep of single-threaded simulations that a run
+// under ThreadSanitizer takes: every `stride`-th (at least the first). TSan
+// looks for races; one simulation of a family exercises the same code as the
+// others, and the sweep runs in full in the optimized and the ASan builds.
+template <typename Case>
+std::vector<Case> sweep_under_tsan(std::vector<Case> cases, std::size_t stride = 4) {
+  if (!kThreadSanitizedBuild || cases.empty()) {
+    return cases;
+  }
+  std::vector<Case> kept;
+  for (std::size_t i = 0; i < cases.size(); i += stride) {
+    kept.push_back(cases[i]);
+  }
+  return kept;
 }
 
 }  // namespace gearshift::testing_support

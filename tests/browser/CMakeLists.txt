@@ -7,10 +7,11 @@ if(GEARSHIFT_BROWSER_TESTS)
   find_program(GEARSHIFT_NODE node REQUIRED)
   foreach(test_file IN LISTS GEARSHIFT_BROWSER_TESTS)
     get_filename_component(name ${test_file} NAME_WE)
-    # `gearshift report` runs on one thread: under ThreadSanitizer its browser
-    # test (46 s there: the demo session's stability experiments) finds nothing
-    # the ASan tree's run does not; the dashboard's test (threads) runs in both.
-    if(GEARSHIFT_SANITIZE_THREAD AND name STREQUAL "report")
+    # Not in the ThreadSanitizer tree: `gearshift report` runs on one thread
+    # (46 s there, the demo session's stability experiments), and the
+    # dashboard's threads are raced there by tests/serve (real sockets,
+    # concurrent clients, a real LiveSession) at a fraction of a browser's cost.
+    if(GEARSHIFT_SANITIZE_THREAD)
       continue()
     endif()
     add_test(NAME browser_${name}

@@ -29,6 +29,7 @@
 #include "gearbox/gearbox_profile.hpp"
 #include "io/embedded_presets.hpp"
 #include "io/gearbox_loader.hpp"
+#include "randomized_budget.hpp"
 #include "session/simulation_session.hpp"
 #include "sim/hand.hpp"
 
@@ -410,7 +411,8 @@ std::string sequence_case_name(const ::testing::TestParamInfo<SequenceCase>& par
 // operator anticipated the forces of a plan the knob was lagging; see
 // docs/gearbox-rendering.md "Gate funnel").
 INSTANTIATE_TEST_SUITE_P(ShippedGearboxesAndGrips, FullSequence,
-                         ::testing::ValuesIn(sequence_cases()), sequence_case_name);
+                         ::testing::ValuesIn(testing_support::sweep_under_tsan(sequence_cases())),
+                         sequence_case_name);
 
 // ---------------------------------------------------------------------------
 // Item 2: quasi-static push-and-return of every gear with a stiff grip.
@@ -521,7 +523,8 @@ std::string gear_case_name(const ::testing::TestParamInfo<GearCase>& param_info)
 // Every gear of every box, c635's R behind its 77 N inhibitor included (it
 // stalled on the crest until the walls ran through TDPA and the motors'
 // ripple was compensated).
-INSTANTIATE_TEST_SUITE_P(ShippedGears, QuasiStaticGear, ::testing::ValuesIn(gear_cases()),
+INSTANTIATE_TEST_SUITE_P(ShippedGears, QuasiStaticGear,
+                         ::testing::ValuesIn(testing_support::sweep_under_tsan(gear_cases())),
                          gear_case_name);
 
 // ---------------------------------------------------------------------------
