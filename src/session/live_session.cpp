@@ -196,20 +196,6 @@ struct RtFrame {
   Vec2 operator_target_m{};
 };
 
-// {min, max} of the knob's selection and engagement at the joint limits (the
-// axes may map to the knob with either sign).
-std::array<Vec2, 2> knob_workspace(const sim::LeverModel& model) {
-  const kinematics::SphericalLever lever(model.geometry);
-  const sim::JointLimitParams& sel = model.axes[0].limits;
-  const sim::JointLimitParams& eng = model.axes[1].limits;
-  const double sel_a = lever.knob_coordinates({sel.min_rad, 0.0}).x;
-  const double sel_b = lever.knob_coordinates({sel.max_rad, 0.0}).x;
-  const double eng_a = lever.knob_coordinates({0.0, eng.min_rad}).y;
-  const double eng_b = lever.knob_coordinates({0.0, eng.max_rad}).y;
-  return {Vec2{std::min(sel_a, sel_b), std::max(sel_a, sel_b)},
-          Vec2{std::min(eng_a, eng_b), std::max(eng_a, eng_b)}};
-}
-
 }  // namespace
 
 struct LiveSession::Impl {

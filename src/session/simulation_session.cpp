@@ -410,17 +410,24 @@ std::unique_ptr<sim::ForceExpectation> make_gearbox_expectation(
   return std::make_unique<GearboxExpectation>(profile, follows_the_knob);
 }
 
-void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
-                               const sim::LeverModel& model) {
+std::array<Vec2, 2> knob_workspace(const sim::LeverModel& model) {
   const kinematics::SphericalLever lever(model.geometry);
   const sim::JointLimitParams& sel = model.axes[0].limits;
   const sim::JointLimitParams& eng = model.axes[1].limits;
-  io::check_gearbox_fits_workspace(
-      profile,
-      std::min(std::abs(lever.knob_coordinates({sel.min_rad, 0.0}).x),
-               std::abs(lever.knob_coordinates({sel.max_rad, 0.0}).x)),
-      std::min(std::abs(lever.knob_coordinates({0.0, eng.min_rad}).y),
-               std::abs(lever.knob_coordinates({0.0, eng.max_rad}).y)));
+  const double sel_a = lever.knob_coordinates({sel.min_rad, 0.0}).x;
+  const double sel_b = lever.knob_coordinates({sel.max_rad, 0.0}).x;
+  const double eng_a = lever.knob_coordinates({0.0, eng.min_rad}).y;
+  const double eng_b = lever.knob_coordinates({0.0, eng.max_rad}).y;
+  return {Vec2{std::min(sel_a, sel_b), std::max(sel_a, sel_b)},
+          Vec2{std::min(eng_a, eng_b), std::max(eng_a, eng_b)}};
+}
+
+void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
+                               const sim::LeverModel& model) {
+  // The pattern must fit on both sides of neutral: the nearer limit counts.
+  const std::array<Vec2, 2> range = knob_workspace(model);
+  io::check_gearbox_fits_workspace(profile, std::min(std::abs(range[0].x), std::abs(range[0].y)),
+                                   std::min(std::abs(range[1].x), std::abs(range[1].y)));
 }
 
 SimulationResult run_simulation(const SimulationOptions& options, const std::atomic<bool>* stop) {

@@ -102,6 +102,9 @@ sim::ShiftPattern shift_pattern_from(const gearbox::GearboxProfile& profile);
 // profile must outlive it.
 std::unique_ptr<sim::ForceExpectation> make_gearbox_expectation(
     const gearbox::GearboxProfile& profile, bool follows_the_knob);
+// {min, max} of the knob's selection and of its engagement at the device's
+// joint limits (an axis may map to the knob with either sign).
+std::array<Vec2, 2> knob_workspace(const sim::LeverModel& model);
 // InputError unless the profile's pattern lies inside the device's
 // workspace at the knob (io::check_gearbox_fits_workspace).
 void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
