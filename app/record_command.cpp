@@ -1,6 +1,7 @@
 // gearshift record: synthetic recordings from the lumped gearbox model.
 //   gearshift record --model FILE|NAME --maneuver SPEC --repetitions N -o rec.csv
 //                    [--seed S] [--rate HZ] [--grip NAME] [--json]
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -62,10 +63,25 @@ void add_record_command(CLI::App& parent, Action& action) {
   }
   cmd->add_option("--grip", args->options.grip, "Operator grip preset: " + grips)
       ->default_str(args->options.grip);
+  cmd->add_option("--force-noise-n", args->options.force_noise_n,
+                  "Load cell noise: Gaussian standard deviation per axis, N (0: none)")
+      ->default_str("1.5");
+  cmd->add_option("--position-noise-m", args->options.position_noise_m,
+                  "Position sensor noise: Gaussian standard deviation per axis, m (0: none)")
+      ->default_str("5e-05");
   cmd->add_flag("--json", args->json, "Print one JSON object (summary and truth) on stdout");
 
   cmd->callback([args, &action]() {
     action = [args]() {
+      const auto check_noise = [](double value, double max, const char* option) {
+        if (!std::isfinite(value) || value < 0.0 || value > max) {
+          throw InputError(option, "expected a standard deviation in [0, " +
+                                       fmt::format("{:g}", max) + "], got " +
+                                       fmt::format("{:g}", value));
+        }
+      };
+      check_noise(args->options.force_noise_n, 50.0, "--force-noise-n");
+      check_noise(args->options.position_noise_m, 0.005, "--position-noise-m");
       if (args->output.empty()) {
         throw InputError("--output", "expected a file name for the recording");
       }

@@ -1,5 +1,6 @@
 // gearshift validate --profile NAME|FILE --recording REC.csv [--json] [--seed S]
-//                    [--max-rms-percent P] [--device PRESET] [--method SPEC] [--rendered OUT.csv]
+//                    [--max-rms-percent P] [--max-travel-rms-percent P]
+//                    [--device PRESET] [--method SPEC] [--rendered OUT.csv]
 // Replays the recording on the rendered profile and compares rendered with
 // recorded force per gear and phase, with the shift-quality metrics side by
 // side (docs/validation.md).
@@ -28,6 +29,7 @@ struct ValidateArgs {
   std::string rendered_path;
   session::ReplayOptions options;
   double max_rms_percent{0.0};
+  double max_travel_rms_percent{0.0};
   bool json{false};
 };
 
@@ -58,14 +60,18 @@ void print_report(const session::Validation& v, const ValidateArgs& args) {
       "engagement {:.2f} N\n",
       r.force_noise_n[0], r.force_noise_n[1]);
   for (const session::GearComparison& g : r.gears) {
-    fmt::print("\ngear {}: {} engagement{}, peak {:.1f} N, RMS {:.2f} N = {:.2f} % of peak\n",
-               g.gear, g.engagements, g.engagements == 1 ? "" : "s", g.peak_force_n, g.error.rms_n,
-               g.error.rms_percent);
-    fmt::print("    {:<18} {:<6} {:>8} {:>9} {:>9}\n", "phase", "stroke", "samples", "RMS [N]",
-               "[% peak]");
+    fmt::print(
+        "\ngear {}: {} engagement{}, peak {:.1f} N, RMS {:.2f} N = {:.2f} % of peak, "
+        "along the travel {:.2f} N = {:.2f} %\n",
+        g.gear, g.engagements, g.engagements == 1 ? "" : "s", g.peak_force_n, g.error.rms_n,
+        g.error.rms_percent, g.travel_error.rms_n, g.travel_error.rms_percent);
+    fmt::print("    {:<18} {:<6} {:>8} {:>9} {:>9} {:>11} {:>9}\n", "phase", "stroke", "samples",
+               "RMS [N]", "[% peak]", "travel [N]", "[% peak]");
     for (const session::PhaseComparison& p : g.phases) {
-      fmt::print("    {:<18} {:<6} {:>8} {:9.2f} {:9.2f}\n", session::to_string(p.phase),
-                 session::to_string(p.stroke), p.error.samples, p.error.rms_n, p.error.rms_percent);
+      fmt::print("    {:<18} {:<6} {:>8} {:9.2f} {:9.2f} {:11.2f} {:9.2f}\n",
+                 session::to_string(p.phase), session::to_string(p.stroke), p.error.samples,
+                 p.error.rms_n, p.error.rms_percent, p.travel_error.rms_n,
+                 p.travel_error.rms_percent);
     }
     fmt::print("    {:<28} {:>10} {:>10}\n", "metric", "recorded", "rendered");
     const session::GearMetrics& a = g.recorded;
@@ -83,15 +89,19 @@ void print_report(const session::Validation& v, const ValidateArgs& args) {
     print_metric("free play in gear [mm]", a.free_play_m, b.free_play_m, 1e3, 2);
   }
   const session::CrossgateComparison& c = r.crossgate;
-  fmt::print("\ncrossgate (neutral lane): {} samples, peak {:.1f} N, RMS {:.2f} N = {:.2f} %\n",
-             c.error.samples, c.peak_force_n, c.error.rms_n, c.error.rms_percent);
+  fmt::print(
+      "\ncrossgate (neutral lane): {} samples, peak {:.1f} N, RMS {:.2f} N = {:.2f} %, along the "
+      "travel {:.2f} N = {:.2f} %\n",
+      c.error.samples, c.peak_force_n, c.error.rms_n, c.error.rms_percent, c.travel_error.rms_n,
+      c.travel_error.rms_percent);
   fmt::print("    {:<28} {:>10} {:>10}\n", "metric", "recorded", "rendered");
   print_metric("peak toward +selection [N]", c.recorded.peak_toward_positive_n,
                c.rendered.peak_toward_positive_n, 1.0, 1);
   print_metric("peak toward -selection [N]", c.recorded.peak_toward_negative_n,
                c.rendered.peak_toward_negative_n, 1.0, 1);
   if (r.worst_rms_percent) {
-    fmt::print("\nworst gear RMS: {:.2f} % of the gear's peak force\n", *r.worst_rms_percent);
+    fmt::print("\nworst gear RMS: {:.2f} % of the gear's peak force; along the travel {:.2f} %\n",
+               *r.worst_rms_percent, r.worst_travel_rms_percent.value_or(0.0));
   } else {
     fmt::print("\nno engagement of any gear of {} found in the recording\n", r.profile);
   }
@@ -120,6 +130,9 @@ void add_validate_command(CLI::App& parent, Action& action) {
   cmd->add_option("--max-rms-percent", args->max_rms_percent,
                   "Exit with status 1 if any gear's RMS error exceeds this % of its peak force "
                   "(acceptance: 3.2)");
+  cmd->add_option("--max-travel-rms-percent", args->max_travel_rms_percent,
+                  "Exit with status 1 if any gear's error along the travel (force-travel "
+                  "characteristics, docs/validation.md) exceeds this % of its peak force");
   cmd->add_option("--device", args->options.device, "Device preset name or TOML file to replay on")
       ->default_str(std::string(io::kDefaultDevicePreset));
   cmd->add_option("--method", args->options.stability,
@@ -130,9 +143,14 @@ void add_validate_command(CLI::App& parent, Action& action) {
 
   cmd->callback([cmd, args, &action]() {
     const bool has_limit = cmd->count("--max-rms-percent") > 0;
-    action = [args, has_limit]() {
+    const bool has_travel_limit = cmd->count("--max-travel-rms-percent") > 0;
+    action = [args, has_limit, has_travel_limit]() {
       if (has_limit && (!std::isfinite(args->max_rms_percent) || args->max_rms_percent <= 0.0)) {
         throw InputError("--max-rms-percent", "expected a positive percentage, e.g. 3.2");
+      }
+      if (has_travel_limit &&
+          (!std::isfinite(args->max_travel_rms_percent) || args->max_travel_rms_percent <= 0.0)) {
+        throw InputError("--max-travel-rms-percent", "expected a positive percentage, e.g. 3.2");
       }
       const gearbox::GearboxProfile profile = io::load_gearbox_profile(args->profile);
       const io::Recording recording = io::read_recording(args->recording);
@@ -140,8 +158,12 @@ void add_validate_command(CLI::App& parent, Action& action) {
       if (!args->rendered_path.empty()) {
         io::write_recording(args->rendered_path, v.replay.rendered);
       }
-      const bool exceeded = has_limit && v.report.worst_rms_percent &&
-                            *v.report.worst_rms_percent > args->max_rms_percent;
+      const bool exceeded_time = has_limit && v.report.worst_rms_percent &&
+                                 *v.report.worst_rms_percent > args->max_rms_percent;
+      const bool exceeded_travel =
+          has_travel_limit && v.report.worst_travel_rms_percent &&
+          *v.report.worst_travel_rms_percent > args->max_travel_rms_percent;
+      const bool exceeded = exceeded_time || exceeded_travel;
       if (args->json) {
         nlohmann::json j = session::to_json(v.report);
         j["replay"] = {{"device", v.replay.device},
@@ -155,12 +177,19 @@ void add_validate_command(CLI::App& parent, Action& action) {
                        {"rms_tracking_error_m", v.replay.rms_tracking_error_m},
                        {"max_tracking_error_m", v.replay.max_tracking_error_m}};
         j["max_rms_percent"] = has_limit ? nlohmann::json(args->max_rms_percent) : nullptr;
+        j["max_travel_rms_percent"] =
+            has_travel_limit ? nlohmann::json(args->max_travel_rms_percent) : nullptr;
         j["within_limit"] = !exceeded;
         std::puts(j.dump(2).c_str());
       } else {
         print_report(v, *args);
         if (has_limit) {
-          fmt::print("limit {:g} %: {}\n", args->max_rms_percent, exceeded ? "EXCEEDED" : "ok");
+          fmt::print("limit {:g} %: {}\n", args->max_rms_percent,
+                     exceeded_time ? "EXCEEDED" : "ok");
+        }
+        if (has_travel_limit) {
+          fmt::print("limit along the travel {:g} %: {}\n", args->max_travel_rms_percent,
+                     exceeded_travel ? "EXCEEDED" : "ok");
         }
       }
       if (v.replay.fault != "none") {

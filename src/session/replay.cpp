@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <string>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -134,6 +136,38 @@ Vec2 RecordedPathFollower::knob_force_n(const sim::KnobKinematics& knob) noexcep
   return hand_.force_n(target_at(knob.time_s + time_offset_s_), knob.position_m, knob.velocity_m_s);
 }
 
+namespace {
+
+// The replayed knob at the control cycles (or physics steps).
+struct CycleSeries {
+  std::vector<double> time_s;
+  std::vector<Vec2> position_m;
+  std::vector<Vec2> force_n;
+};
+
+// The rendered recording at the recording's sample times, and the knob's
+// tracking of the path.
+void fill_rendered(const io::Recording& recording, const ReplayPath& path,
+                   const CycleSeries& series, ReplayResult& result) {
+  io::Recording& out = result.rendered;
+  out.metadata = recording.metadata;
+  std::size_t cursor = 0;
+  double sum_sq = 0.0;
+  for (std::size_t i = 0; i < recording.size(); ++i) {
+    const double t = recording.time_s[i];
+    const Vec2 p = interpolate(series.time_s, series.position_m, t, cursor);
+    std::size_t force_cursor = cursor;
+    const Vec2 f = interpolate(series.time_s, series.force_n, t, force_cursor);
+    out.push_back(t, p.x, p.y, f.x, f.y);
+    const double error = norm(p - path.position_m[i]);
+    sum_sq += error * error;
+    result.max_tracking_error_m = std::max(result.max_tracking_error_m, error);
+  }
+  result.rms_tracking_error_m = std::sqrt(sum_sq / static_cast<double>(recording.size()));
+}
+
+}  // namespace
+
 ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
                               const io::Recording& recording, const ReplayOptions& options) {
   recording.check();
@@ -186,9 +220,10 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
   const double period_s = rig.period_s();
   const double span_s = recording.time_s.back() - t0 + options.preroll_s;
   const auto cycles = static_cast<std::uint64_t>(std::ceil(span_s / period_s)) + 1;
-  std::vector<double> cycle_time_s;
-  std::vector<Vec2> cycle_position_m;
-  std::vector<Vec2> cycle_force_n;
+  CycleSeries series;
+  std::vector<double>& cycle_time_s = series.time_s;
+  std::vector<Vec2>& cycle_position_m = series.position_m;
+  std::vector<Vec2>& cycle_force_n = series.force_n;
   cycle_time_s.reserve(cycles + 1);
   cycle_position_m.reserve(cycles + 1);
   cycle_force_n.reserve(cycles + 1);
@@ -224,25 +259,11 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
   result.fault = control::to_string(rig.loop().fault());
   result.violations = rig.gearbox_renderer()->violations();
 
-  io::Recording& out = result.rendered;
-  out.origin = recording.origin + " (rendered on " + profile.name + ")";
-  out.metadata = recording.metadata;
-  out.add_meta("replay", "profile " + profile.name + " on device " + model.name + ", stability " +
-                             result.stability + ", grip " + grip.name + ", seed " +
-                             std::to_string(options.seed));
-  std::size_t cursor = 0;
-  double sum_sq = 0.0;
-  for (std::size_t i = 0; i < recording.size(); ++i) {
-    const double t = recording.time_s[i];
-    const Vec2 p = interpolate(cycle_time_s, cycle_position_m, t, cursor);
-    std::size_t force_cursor = cursor;
-    const Vec2 f = interpolate(cycle_time_s, cycle_force_n, t, force_cursor);
-    out.push_back(t, p.x, p.y, f.x, f.y);
-    const double error = norm(p - path.position_m[i]);
-    sum_sq += error * error;
-    result.max_tracking_error_m = std::max(result.max_tracking_error_m, error);
-  }
-  result.rms_tracking_error_m = std::sqrt(sum_sq / static_cast<double>(recording.size()));
+  fill_rendered(recording, path, series, result);
+  result.rendered.origin = recording.origin + " (rendered on " + profile.name + ")";
+  result.rendered.add_meta("replay", "profile " + profile.name + " on device " + model.name +
+                                         ", stability " + result.stability + ", grip " + grip.name +
+                                         ", seed " + std::to_string(options.seed));
   return result;
 }
 
@@ -268,6 +289,53 @@ struct ErrorSum {
     const double mean_sq = sum_sq / static_cast<double>(samples);
     e.raw_rms_n = std::sqrt(mean_sq);
     e.rms_n = std::sqrt(std::max(0.0, mean_sq - noise_n * noise_n));
+    e.rms_percent = peak_n > 0.0 ? 100.0 * e.rms_n / peak_n : 0.0;
+    return e;
+  }
+};
+
+// The error's mean per bin of the travel (kTravelBinM of s, per phase and
+// stroke): the difference of the two force-travel characteristics along the
+// recorded path. The RMS over the bins is weighted by their samples, so it is
+// the sample RMS without the part of the error that averages out at a given
+// position (sensor noise, jitter of a stuck knob on a stiff grip); the
+// recorded noise left in a bin's mean (sigma^2 / n) is removed bin by bin.
+struct TravelSum {
+  struct Bin {
+    double sum{0.0};
+    std::size_t samples{0};
+  };
+  std::map<std::tuple<int, int, long>, Bin> bins;
+  void add(Phase phase, Stroke stroke, double position_m, double error) {
+    Bin& bin = bins[{static_cast<int>(phase), stroke == Stroke::Push ? 0 : 1,
+                     std::lround(std::floor(position_m / kTravelBinM))}];
+    bin.sum += error;
+    ++bin.samples;
+  }
+  void add_all(const TravelSum& other) {
+    for (const auto& [key, bin] : other.bins) {
+      Bin& mine = bins[key];
+      mine.sum += bin.sum;
+      mine.samples += bin.samples;
+    }
+  }
+  ForceError finish(double noise_n, double peak_n) const {
+    ForceError e;
+    double raw = 0.0;
+    double corrected = 0.0;
+    for (const auto& [key, bin] : bins) {
+      const double n = static_cast<double>(bin.samples);
+      const double mean = bin.sum / n;
+      raw += n * mean * mean;
+      corrected += n * mean * mean - noise_n * noise_n;
+      e.samples += bin.samples;
+    }
+    if (e.samples == 0) {
+      return e;
+    }
+    const double total = static_cast<double>(e.samples);
+    e.raw_rms_n = std::sqrt(raw / total);
+    e.rms_n = std::sqrt(std::max(0.0, corrected / total));
     e.rms_percent = peak_n > 0.0 ? 100.0 * e.rms_n / peak_n : 0.0;
     return e;
   }
@@ -317,6 +385,7 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
     gear.gear = profile.gears[g].name;
     ErrorSum all;
     std::array<std::array<ErrorSum, 2>, kPhaseCount> phases{};
+    std::array<std::array<TravelSum, 2>, kPhaseCount> travel{};
     for (std::size_t k = 0; k < n; ++k) {
       const SampleLabel& label = segmentation.labels[k];
       if (label.gear != static_cast<int>(g)) {
@@ -324,8 +393,10 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
       }
       const double error = rendered.force_engagement_n[k] - recorded.force_engagement_n[k];
       all.add(error);
-      phases[static_cast<std::size_t>(label.phase)][label.stroke == Stroke::Push ? 0 : 1].add(
-          error);
+      const std::size_t stroke = label.stroke == Stroke::Push ? 0 : 1;
+      phases[static_cast<std::size_t>(label.phase)][stroke].add(error);
+      travel[static_cast<std::size_t>(label.phase)][stroke].add(label.phase, label.stroke,
+                                                                label.s_m, error);
       gear.peak_force_n = std::max(gear.peak_force_n, std::abs(smooth_engagement_force[k]));
     }
     if (all.samples == 0) {
@@ -335,15 +406,19 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
       gear.engagements += e.gear == g ? 1 : 0;
     }
     gear.error = all.finish(noise_y, gear.peak_force_n);
+    TravelSum whole_travel;
     for (std::size_t stroke = 0; stroke < 2; ++stroke) {
       for (std::size_t p = 0; p < kPhaseCount; ++p) {
         if (phases[p][stroke].samples == 0) {
           continue;
         }
+        whole_travel.add_all(travel[p][stroke]);
         gear.phases.push_back({static_cast<Phase>(p), stroke == 0 ? Stroke::Push : Stroke::Pull,
-                               phases[p][stroke].finish(noise_y, gear.peak_force_n)});
+                               phases[p][stroke].finish(noise_y, gear.peak_force_n),
+                               travel[p][stroke].finish(noise_y, gear.peak_force_n)});
       }
     }
+    gear.travel_error = whole_travel.finish(noise_y, gear.peak_force_n);
     const auto metrics_of = [&](const ShiftQuality& quality) {
       for (const GearMetrics& m : quality.gears) {
         if (m.gear == gear.gear) {
@@ -358,20 +433,32 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
     gear.rendered = metrics_of(rendered_quality);
     report.worst_rms_percent =
         std::max(report.worst_rms_percent.value_or(0.0), gear.error.rms_percent);
+    report.worst_travel_rms_percent =
+        std::max(report.worst_travel_rms_percent.value_or(0.0), gear.travel_error.rms_percent);
     report.gears.push_back(std::move(gear));
   }
 
   ErrorSum lane;
+  TravelSum lane_travel;
+  const SmoothedSignal smooth_selection =
+      smooth_local_quadratic(recorded.time_s, recorded.selection_m, kPeakSmoothingS);
   const double lane_m = profile.grid.neutral_lane_half_width_m;
   for (std::size_t k = 0; k < n; ++k) {
     if (segmentation.labels[k].gear >= 0 || std::abs(recorded.engagement_m[k]) >= lane_m) {
       continue;
     }
-    lane.add(rendered.force_selection_n[k] - recorded.force_selection_n[k]);
+    const double error = rendered.force_selection_n[k] - recorded.force_selection_n[k];
+    lane.add(error);
+    // Along selection; the direction of travel stands for the stroke.
+    lane_travel.add(Phase::NeutralDetent,
+                    smooth_selection.derivative[k] >= 0.0 ? Stroke::Push : Stroke::Pull,
+                    smooth_selection.value[k], error);
     report.crossgate.peak_force_n =
         std::max(report.crossgate.peak_force_n, std::abs(smooth_selection_force[k]));
   }
   report.crossgate.error = lane.finish(report.force_noise_n[0], report.crossgate.peak_force_n);
+  report.crossgate.travel_error =
+      lane_travel.finish(report.force_noise_n[0], report.crossgate.peak_force_n);
   report.crossgate.recorded = recorded_quality.crossgate;
   report.crossgate.rendered = rendered_quality.crossgate;
   return report;
@@ -428,6 +515,7 @@ nlohmann::json to_json(const ValidationReport& r) {
       json entry = error_json(p.error);
       entry["phase"] = to_string(p.phase);
       entry["stroke"] = to_string(p.stroke);
+      entry["travel"] = error_json(p.travel_error);
       phases.push_back(std::move(entry));
     }
     gears.push_back(
@@ -438,11 +526,13 @@ nlohmann::json to_json(const ValidationReport& r) {
          {"rms_n", g.error.rms_n},
          {"raw_rms_n", g.error.raw_rms_n},
          {"rms_percent", g.error.rms_percent},
+         {"travel", error_json(g.travel_error)},
          {"phases", phases},
          {"metrics", {{"recorded", to_json(g.recorded)}, {"rendered", to_json(g.rendered)}}}});
   }
   json crossgate = error_json(r.crossgate.error);
   crossgate["peak_force_n"] = r.crossgate.peak_force_n;
+  crossgate["travel"] = error_json(r.crossgate.travel_error);
   crossgate["metrics"] = {{"recorded", to_json(r.crossgate.recorded)},
                           {"rendered", to_json(r.crossgate.rendered)}};
   return {
@@ -452,7 +542,8 @@ nlohmann::json to_json(const ValidationReport& r) {
       {"force_noise_n", {{"selection", r.force_noise_n[0]}, {"engagement", r.force_noise_n[1]}}},
       {"gears", gears},
       {"crossgate", crossgate},
-      {"worst_rms_percent", optional_json(r.worst_rms_percent)}};
+      {"worst_rms_percent", optional_json(r.worst_rms_percent)},
+      {"worst_travel_rms_percent", optional_json(r.worst_travel_rms_percent)}};
 }
 
 }  // namespace gearshift::session

@@ -135,10 +135,19 @@ struct ForceError {
   double rms_percent{0.0};  // rms_n as % of the group's peak recorded force
 };
 
+// The same error seen along the travel: per bin of s (kTravelBinM, per
+// phase and stroke) the mean of rendered - recorded force, that is the
+// difference of the two force-travel characteristics along the recorded
+// path; the RMS over the bins is weighted by their samples. What averages
+// out at one position (sensor noise, the jitter of a knob stuck in static
+// friction against a stiff grip) does not count; everything systematic does.
+inline constexpr double kTravelBinM = 0.0005;
+
 struct PhaseComparison {
   Phase phase{Phase::NeutralDetent};
   Stroke stroke{Stroke::Push};
   ForceError error;
+  ForceError travel_error;
 };
 
 struct GearComparison {
@@ -148,6 +157,7 @@ struct GearComparison {
   // over +-kPeakSmoothingS so that the noise does not inflate it.
   double peak_force_n{0.0};
   ForceError error;                     // all samples of the gear, along engagement
+  ForceError travel_error;              // along the gear's travel (kTravelBinM)
   std::vector<PhaseComparison> phases;  // phases with samples, push then pull
   GearMetrics recorded;
   GearMetrics rendered;
@@ -156,6 +166,7 @@ struct GearComparison {
 struct CrossgateComparison {
   double peak_force_n{0.0};  // largest |selection force| in the lane, recorded
   ForceError error;          // along selection
+  ForceError travel_error;   // per bin of selection and direction of travel
   CrossgateMetrics recorded;
   CrossgateMetrics rendered;
 };
@@ -169,6 +180,8 @@ struct ValidationReport {
   CrossgateComparison crossgate;
   // Largest rms_percent over the gears; empty without any engagement.
   std::optional<double> worst_rms_percent;
+  // The same for the travel error.
+  std::optional<double> worst_travel_rms_percent;
 };
 
 // `rendered` must have the recording's sample times (replay_recording's

@@ -21,7 +21,9 @@
 
 #include "cli_process.hpp"
 #include "control/fault.hpp"
+#include "core/statistics.hpp"
 #include "io/fault_dump.hpp"
+#include "io/recording.hpp"
 
 namespace {
 
@@ -457,6 +459,34 @@ TEST(Cli, RecordWritesASyntheticRecordingWithItsTruth) {
   EXPECT_FALSE(fs::exists(rec.string() + ".partial"));
 }
 
+TEST(Cli, RecordSensorNoiseIsWhatTheOptionsSay) {
+  const auto noise_of = [](const fs::path& path) {
+    const gearshift::io::Recording rec = gearshift::io::read_recording(path.string());
+    return gearshift::noise_standard_deviation(rec.force_engagement_n);
+  };
+  const fs::path quiet = scratch_dir() / "quiet.csv";
+  const fs::path loud = scratch_dir() / "loud.csv";
+  ASSERT_EQ(run_cli({"record", "--model", "c635", "--maneuver", "static:1", "-o", quiet.string(),
+                     "--force-noise-n", "0", "--position-noise-m", "0"})
+                .status,
+            0);
+  ASSERT_EQ(run_cli({"record", "--model", "c635", "--maneuver", "static:1", "-o", loud.string(),
+                     "--force-noise-n", "3"})
+                .status,
+            0);
+  EXPECT_LT(noise_of(quiet), 0.3);
+  EXPECT_NEAR(noise_of(loud), 3.0, 0.3);
+  EXPECT_NE(slurp(quiet).find("# noise: force 0 N, position 0 mm"), std::string::npos);
+  const fs::path bad = scratch_dir() / "bad.csv";
+  expect_one_line_error(run_cli({"record", "--model", "c635", "--maneuver", "static:1", "-o",
+                                 bad.string(), "--force-noise-n", "-1"}),
+                        "--force-noise-n");
+  expect_one_line_error(run_cli({"record", "--model", "c635", "--maneuver", "static:1", "-o",
+                                 bad.string(), "--position-noise-m", "0.01"}),
+                        "--position-noise-m");
+  EXPECT_FALSE(fs::exists(bad));
+}
+
 TEST(Cli, RecordWithABadManeuverExitsTwoAndWritesNothing) {
   const fs::path rec = scratch_dir() / "rec.csv";
   expect_one_line_error(
@@ -538,6 +568,21 @@ TEST(Cli, ValidateReportsEveryGearOfTheRecording) {
   const CliResult strict = run_cli(
       {"validate", "--profile", "c514", "--recording", rec.string(), "--max-rms-percent", "0.001"});
   EXPECT_EQ(strict.status, 1) << strict.err;
+  const CliResult strict_travel = run_cli({"validate", "--profile", "c514", "--recording",
+                                           rec.string(), "--max-travel-rms-percent", "0.001"});
+  EXPECT_EQ(strict_travel.status, 1) << strict_travel.err;
+  // A bound it meets: exit 0, and the JSON says which limits were asked for.
+  const CliResult lenient = run_cli({"validate", "--profile", "c514", "--recording", rec.string(),
+                                     "--max-travel-rms-percent", "1000", "--json"});
+  ASSERT_EQ(lenient.status, 0) << lenient.err;
+  const nlohmann::json lj = nlohmann::json::parse(lenient.out);
+  EXPECT_TRUE(lj["max_rms_percent"].is_null());
+  EXPECT_EQ(lj["max_travel_rms_percent"].get<double>(), 1000.0);
+  EXPECT_TRUE(lj["within_limit"].get<bool>());
+  EXPECT_LE(lj["worst_travel_rms_percent"].get<double>(), 1000.0);
+  expect_one_line_error(run_cli({"validate", "--profile", "c514", "--recording", rec.string(),
+                                 "--max-travel-rms-percent", "-1"}),
+                        "--max-travel-rms-percent");
 }
 
 TEST(Cli, ValidateBadRecordingIsOneLineErrorNamingTheLine) {

@@ -141,9 +141,11 @@ const io::Recording& c635_recording() {
 
 void print_report(const char* label, const ValidationReport& report) {
   for (const GearComparison& g : report.gears) {
-    std::printf("[ %s ] gear %s: %zu samples, peak %.1f N, rms %.2f N = %.2f %% (raw %.2f N)\n",
-                label, g.gear.c_str(), g.error.samples, g.peak_force_n, g.error.rms_n,
-                g.error.rms_percent, g.error.raw_rms_n);
+    std::printf(
+        "[ %s ] gear %s: %zu samples, peak %.1f N, rms %.2f N = %.2f %% (raw %.2f N), "
+        "travel %.2f N = %.2f %%\n",
+        label, g.gear.c_str(), g.error.samples, g.peak_force_n, g.error.rms_n, g.error.rms_percent,
+        g.error.raw_rms_n, g.travel_error.rms_n, g.travel_error.rms_percent);
     for (const PhaseComparison& p : g.phases) {
       std::printf("[ %s ]    %-16s %s %5zu samples rms %.2f N = %.2f %%\n", label,
                   to_string(p.phase), to_string(p.stroke), p.error.samples, p.error.rms_n,
@@ -201,7 +203,10 @@ TEST(Validation, ProfileAgainstItsOwnRecordingIsWithinItem4Bound) {
   for (const GearComparison& g : v.report.gears) {
     EXPECT_EQ(g.engagements, 1) << "gear " << g.gear;
     EXPECT_LT(g.error.rms_percent, kItem4BoundPercent) << "gear " << g.gear;
+    EXPECT_LT(g.travel_error.rms_percent, kItem4BoundPercent) << "gear " << g.gear;
+    EXPECT_LE(g.travel_error.rms_n, g.error.raw_rms_n) << "gear " << g.gear;
     RecordProperty("rms_percent_gear_" + g.gear, number(g.error.rms_percent));
+    RecordProperty("travel_rms_percent_gear_" + g.gear, number(g.travel_error.rms_percent));
   }
   ASSERT_TRUE(v.report.worst_rms_percent.has_value());
   EXPECT_LT(*v.report.worst_rms_percent, kItem4BoundPercent);
@@ -232,6 +237,7 @@ TEST(Validation, StrongerSynchronizerShowsAClearlyLargerError) {
     // The gear's RMS at least doubles, and the error sits in the sync phase
     // of the push: the plateau is 30 % stronger there.
     EXPECT_GT(b.error.rms_percent, 2.0 * a.error.rms_percent) << "gear " << a.gear;
+    EXPECT_GT(b.travel_error.rms_percent, 2.0 * a.travel_error.rms_percent) << "gear " << a.gear;
     const PhaseComparison* sync_self = find_phase(a, Phase::Sync, Stroke::Push);
     const PhaseComparison* sync_scaled = find_phase(b, Phase::Sync, Stroke::Push);
     ASSERT_NE(sync_self, nullptr);
@@ -250,6 +256,8 @@ TEST(Validation, StrongerSynchronizerShowsAClearlyLargerError) {
   }
   ASSERT_TRUE(scaled.report.worst_rms_percent && self.report.worst_rms_percent);
   EXPECT_GT(*scaled.report.worst_rms_percent, kItem4BoundPercent);
+  ASSERT_TRUE(scaled.report.worst_travel_rms_percent);
+  EXPECT_GT(*scaled.report.worst_travel_rms_percent, kItem4BoundPercent);
 }
 
 TEST(Validation, AnotherGearboxShowsAClearlyLargerError) {
@@ -260,6 +268,9 @@ TEST(Validation, AnotherGearboxShowsAClearlyLargerError) {
   ASSERT_TRUE(other.report.worst_rms_percent && self.report.worst_rms_percent);
   EXPECT_GT(*other.report.worst_rms_percent, kItem4BoundPercent);
   EXPECT_GT(*other.report.worst_rms_percent, 2.0 * *self.report.worst_rms_percent);
+  for (const GearComparison& g : other.report.gears) {
+    EXPECT_GT(g.travel_error.rms_percent, kItem4BoundPercent) << "gear " << g.gear;
+  }
 }
 
 TEST(Validation, ReplayIsDeterministicForASeed) {
@@ -454,6 +465,69 @@ TEST(ShiftQuality, SyntheticEngagementGivesItsKnownMetrics) {
   ASSERT_TRUE(q.crossgate.peak_toward_negative_n && q.crossgate.peak_toward_positive_n);
   EXPECT_NEAR(*q.crossgate.peak_toward_negative_n, 20.0, 0.2);
   EXPECT_NEAR(*q.crossgate.peak_toward_positive_n, 15.0, 0.15);
+}
+
+// The travel error: the difference of the two force-travel characteristics
+// (the error's mean per kTravelBinM bin of s), weighted by samples.
+
+// The recorded engagement of gear 1 with its force changed by `change`
+// (sample index, s) on the rendered side.
+template <typename Change>
+io::Recording with_rendered_force(const io::Recording& recorded, Change change) {
+  io::Recording rendered = recorded;
+  for (std::size_t k = 0; k < rendered.size(); ++k) {
+    rendered.force_engagement_n[k] += change(k, rendered.engagement_m[k]);
+  }
+  return rendered;
+}
+
+TEST(Validation, TravelErrorIgnoresJitterThatAveragesOutAtEachPosition) {
+  const GearboxProfile profile = io::load_gearbox_profile("c635");
+  const io::Recording recorded = synthetic_recording(+1, 3);
+  // +-2 N from one sample to the next: 2 N RMS in time, no bias anywhere.
+  const io::Recording rendered =
+      with_rendered_force(recorded, [](std::size_t k, double) { return k % 2 == 0 ? 2.0 : -2.0; });
+  const ValidationReport report = compare_recordings(profile, recorded, rendered);
+  ASSERT_EQ(report.gears.size(), 1U);
+  const GearComparison& gear = report.gears[0];
+  EXPECT_NEAR(gear.error.rms_n, 2.0, 0.05);
+  EXPECT_LT(gear.travel_error.rms_n, 0.25 * gear.error.rms_n);
+  EXPECT_EQ(gear.travel_error.samples, gear.error.samples);
+}
+
+TEST(Validation, TravelErrorKeepsASystematicDifferenceWithItsShareOfTheSamples) {
+  const GearboxProfile profile = io::load_gearbox_profile("c635");
+  const io::Recording recorded = synthetic_recording(+1, 3);
+  // 3 N more from 30 mm on: the same at every visit of those positions.
+  const io::Recording rendered =
+      with_rendered_force(recorded, [](std::size_t, double s) { return s >= 0.03 ? 3.0 : 0.0; });
+  const ValidationReport report = compare_recordings(profile, recorded, rendered);
+  ASSERT_EQ(report.gears.size(), 1U);
+  const GearComparison& gear = report.gears[0];
+  // The sample RMS is 3 N * sqrt(share of the gear's samples beyond 30 mm);
+  // the travel error keeps all of it (bins cross 30 mm only at smoothed
+  // corners).
+  EXPECT_GT(gear.error.rms_n, 1.0);
+  EXPECT_NEAR(gear.travel_error.rms_n, gear.error.rms_n, 0.03 * gear.error.rms_n);
+  EXPECT_NEAR(gear.travel_error.rms_percent, 100.0 * gear.travel_error.rms_n / gear.peak_force_n,
+              1e-9);
+}
+
+TEST(Validation, TravelErrorRemovesTheRecordedNoiseLeftInEachBin) {
+  const GearboxProfile profile = io::load_gearbox_profile("c635");
+  const io::Recording clean = synthetic_recording(+1, 3);
+  io::Recording noisy = clean;
+  Random noise(7);
+  for (double& f : noisy.force_engagement_n) {
+    f += kForceNoiseN * noise.normal();
+  }
+  // Rendered = the noise-free force: nothing is wrong but the sensor noise.
+  const ValidationReport report = compare_recordings(profile, noisy, clean);
+  ASSERT_EQ(report.gears.size(), 1U);
+  const GearComparison& gear = report.gears[0];
+  EXPECT_GT(gear.travel_error.raw_rms_n, 0.2 * kForceNoiseN);
+  EXPECT_LT(gear.travel_error.rms_n, 0.2 * kForceNoiseN);
+  EXPECT_LE(gear.travel_error.rms_n, gear.travel_error.raw_rms_n);
 }
 
 TEST(ShiftQuality, EngagementTowardMinusEngagementIsTheOtherGearOfThePlane) {
