@@ -88,7 +88,7 @@ EngagementState classify_moving_in(const GearProfile& gear, double s_m) noexcept
 
 void GearboxStateMachine::reset(Vec2 knob_m) noexcept {
   state_ = GearboxState{};
-  travel_extremum_m_ = 0.0;
+  play_ = BranchPlay{};
   // Nearest plane; ties go to the lower index (first found).
   double best_distance_m = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < profile_.planes.size(); ++i) {
@@ -184,7 +184,7 @@ void GearboxStateMachine::step_neutral(Vec2 knob_m) noexcept {
   const double s_m = static_cast<double>(gear.direction) * knob_m.y;
   state_.gear = gear_index;
   state_.gear_position_m = s_m;
-  travel_extremum_m_ = s_m;
+  play_ = BranchPlay{+1, s_m};
   state_.engagement = classify_moving_in(gear, s_m);
   if (state_.engagement == EngagementState::Engaged) {
     state_.engaged_gear = gear_index;
@@ -192,36 +192,8 @@ void GearboxStateMachine::step_neutral(Vec2 knob_m) noexcept {
 }
 
 void GearboxStateMachine::update_travel(double s_m) noexcept {
-  // Rate-independent direction of travel: a reversal needs the full
-  // branch_hysteresis_m of travel back from the extremum since the last
-  // reversal, whatever the speed or the step size.
-  const double hysteresis_m = profile_.grid.branch_hysteresis_m;
-  if (state_.travel > 0) {
-    if (s_m > travel_extremum_m_) {
-      travel_extremum_m_ = s_m;
-    } else if (s_m < travel_extremum_m_ - hysteresis_m) {
-      state_.travel = -1;
-      travel_extremum_m_ = s_m;
-    }
-  } else {
-    if (s_m < travel_extremum_m_) {
-      travel_extremum_m_ = s_m;
-    } else if (s_m > travel_extremum_m_ + hysteresis_m) {
-      state_.travel = +1;
-      travel_extremum_m_ = s_m;
-    }
-  }
-  // The blend is the fraction of the hysteresis band travelled back from the
-  // extremum (a play operator): 0 at a maximum, 1 once travel has turned out;
-  // continuous across the reversal, |change| <= |ds| / hysteresis per update.
-  double blend = 0.0;
-  if (hysteresis_m > 0.0) {
-    blend = state_.travel > 0 ? (travel_extremum_m_ - s_m) / hysteresis_m
-                              : 1.0 - (s_m - travel_extremum_m_) / hysteresis_m;
-  } else {
-    blend = state_.travel > 0 ? 0.0 : 1.0;
-  }
-  state_.return_blend = blend < 0.0 ? 0.0 : (blend > 1.0 ? 1.0 : blend);
+  state_.return_blend = play_.update(s_m, profile_.grid.branch_hysteresis_m);
+  state_.travel = play_.travel;
 }
 
 void GearboxStateMachine::step_gear(Vec2 knob_m) noexcept {

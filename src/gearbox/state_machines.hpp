@@ -20,6 +20,7 @@
 #include <cstdint>
 
 #include "core/vec.hpp"
+#include "gearbox/branch_play.hpp"
 #include "gearbox/gearbox_profile.hpp"
 
 namespace gearshift::gearbox {
@@ -90,7 +91,7 @@ class GearboxStateMachine {
 
   const GearboxProfile& profile_;
   GearboxState state_{};
-  double travel_extremum_m_{0.0};  // extremum of s since the last reversal
+  BranchPlay play_{};  // direction of travel and push/return blend of the gear
 };
 
 }  // namespace gearshift::gearbox

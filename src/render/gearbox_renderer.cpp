@@ -190,42 +190,19 @@ void GearboxRenderer::update_lane_detent(const GearProfile* gear, double s_m) no
       // operator so the return branch carries on without a step at s = L.
       // The extremum follows from the blend the machine reported last tick
       // (blend = (e - s) / Hb on travel in, 1 - (s - e) / Hb on travel out).
-      lane_.travel = previous_travel_;
-      lane_.extremum_m = previous_travel_ > 0
-                             ? previous_gear_position_m_ + previous_blend_ * hysteresis_m
-                             : previous_gear_position_m_ - (1.0 - previous_blend_) * hysteresis_m;
+      lane_.play.travel = previous_travel_;
+      lane_.play.extremum_m =
+          previous_travel_ > 0 ? previous_gear_position_m_ + previous_blend_ * hysteresis_m
+                               : previous_gear_position_m_ - (1.0 - previous_blend_) * hysteresis_m;
     } else {
       // Entering the detent from the other side of the lane or from across it:
       // like a push from neutral.
-      lane_.travel = +1;
-      lane_.extremum_m = s_m;
+      lane_.play = gearbox::BranchPlay{+1, s_m};
     }
   }
   // The state machine's rate-independent play operator (docs: "Travel
   // direction and the branch blend").
-  if (lane_.travel > 0) {
-    if (s_m > lane_.extremum_m) {
-      lane_.extremum_m = s_m;
-    } else if (s_m < lane_.extremum_m - hysteresis_m) {
-      lane_.travel = -1;
-      lane_.extremum_m = s_m;
-    }
-  } else {
-    if (s_m < lane_.extremum_m) {
-      lane_.extremum_m = s_m;
-    } else if (s_m > lane_.extremum_m + hysteresis_m) {
-      lane_.travel = +1;
-      lane_.extremum_m = s_m;
-    }
-  }
-  double blend = 0.0;
-  if (hysteresis_m > 0.0) {
-    blend = lane_.travel > 0 ? (lane_.extremum_m - s_m) / hysteresis_m
-                             : 1.0 - (s_m - lane_.extremum_m) / hysteresis_m;
-  } else {
-    blend = lane_.travel > 0 ? 0.0 : 1.0;
-  }
-  lane_.blend = std::clamp(blend, 0.0, 1.0);
+  lane_.blend = lane_.play.update(s_m, hysteresis_m);
 }
 
 void GearboxRenderer::selection_force(const GearboxState& state, const KnobState& knob,

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "gearbox/branch_play.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "gearbox/state_machines.hpp"
 #include "render/renderer.hpp"
@@ -65,8 +66,7 @@ class GearboxRenderer final : public Renderer {
   // state machine's branch blend, docs/gearbox-rendering.md "Force structure").
   struct LaneDetent {
     const gearbox::GearProfile* gear{nullptr};  // gear whose detent is rendered, null if none
-    int travel{+1};                             // +1 toward the gear, -1 back to neutral
-    double extremum_m{0.0};                     // extremum of s since the last reversal
+    gearbox::BranchPlay play{};                 // direction of travel and its extremum
     double blend{0.0};                          // 0: push branch, 1: return branch
   };
 
