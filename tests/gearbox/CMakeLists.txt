@@ -1,3 +1,3 @@
 gearshift_test(gearshift_gearbox_tests
-  SOURCES curve_test.cpp state_machines_test.cpp
+  SOURCES branch_play_test.cpp curve_test.cpp state_machines_test.cpp
   LIBS gearshift_gearbox)
