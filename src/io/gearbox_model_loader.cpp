@@ -124,11 +124,13 @@ EngagementParams read_engagement(const Section& root) {
        "strut_force_n", "strut_ramp_m", "strut_release_m", "dog_stiffness_n_per_m",
        "dog_damping_n_s_per_m", "dog_slip_force_n", "dog_chamfer_depth_m", "pull_in_force_n",
        "pull_in_length_m", "in_gear_detent_width_m", "end_stop_stiffness_n_per_m",
-       "end_stop_damping_n_s_per_m"});
+       "end_stop_damping_n_s_per_m", "friction_stiffness_n_per_m"});
   EngagementParams p;
   p.neutral_detent_peak_n = s.number("neutral_detent_peak_n", {Domain::NonNegative, "N"});
   p.neutral_detent_half_width_m = s.number("neutral_detent_half_width_m", {Domain::Positive, "m"});
   p.friction_n = s.number("friction_n", {Domain::NonNegative, "N"});
+  p.friction_stiffness_n_per_m = s.number_or("friction_stiffness_n_per_m",
+                                             {Domain::NonNegative, "N/m (0: rigid, Karnopp)"}, 0.0);
   p.damping_n_s_per_m = s.number("damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
   p.strut_force_n = s.number("strut_force_n", {Domain::NonNegative, "N"});
   p.strut_ramp_m = s.number("strut_ramp_m", {Domain::Positive, "m"});

@@ -201,6 +201,7 @@ void GearboxModel::reset(Vec2 position_m) noexcept {
   position_m_ = position_m;
   velocity_m_s_ = {};
   mechanism_force_n_ = {};
+  friction_anchor_m_ = position_m.y;
   blocker_force_n_ = 0.0;
   inhibitor_armed_ = true;
   for (std::size_t g = 0; g < states_.size(); ++g) {
@@ -405,6 +406,8 @@ double GearboxModel::energy_j() const noexcept {
   const Vec2 p = position_m_;
   const Vec2 v = velocity_m_s_;
   double energy = 0.5 * moving_mass_kg() * dot(v, v);
+  const double presliding_m = p.y - friction_anchor_m_;
+  energy += 0.5 * params_.engagement.friction_stiffness_n_per_m * presliding_m * presliding_m;
   energy += selection_potential_j(p.x) + inhibitor_potential_j(p.x);
   energy += detent_potential_j(p.y, params_.engagement.neutral_detent_peak_n,
                                params_.engagement.neutral_detent_half_width_m);
@@ -472,13 +475,27 @@ void GearboxModel::step(Vec2 operator_force_n, double dt_s) noexcept {
   }
   mechanism_force_n_ = mechanism;
 
-  // Semi-implicit Euler with Karnopp friction per axis.
+  // Semi-implicit Euler with Karnopp friction on the selection axis and, on
+  // the engagement axis, Karnopp friction (rigid) or the elasto-plastic
+  // element: a spring to the slider that slips at friction_n.
   const double mass = moving_mass_kg();
-  const Vec2 total = operator_force_n + mechanism;
+  Vec2 total = operator_force_n + mechanism;
+  const bool elastic_friction = eng.friction_stiffness_n_per_m > 0.0;
+  if (elastic_friction) {
+    total.y -= eng.friction_stiffness_n_per_m * (p.y - friction_anchor_m_);
+  }
   velocity_m_s_ = {apply_friction(v.x + dt_s * total.x / mass, sel.friction_n, dt_s, mass),
-                   apply_friction(v.y + dt_s * total.y / mass, eng.friction_n, dt_s, mass)};
+                   elastic_friction
+                       ? v.y + dt_s * total.y / mass
+                       : apply_friction(v.y + dt_s * total.y / mass, eng.friction_n, dt_s, mass)};
   position_m_ = p + velocity_m_s_ * dt_s;
   time_s_ += dt_s;
+  if (elastic_friction) {
+    // The slider follows once the spring carries more than the friction.
+    const double reach_m = eng.friction_n / eng.friction_stiffness_n_per_m;
+    friction_anchor_m_ =
+        std::clamp(friction_anchor_m_, position_m_.y - reach_m, position_m_.y + reach_m);
+  }
 
   // Synchronizer: the cone torque from this step's blocker force brings the
   // speed difference down (J d(dw)/dt = -T_c, T_c = n mu F_s R / sin(alpha),

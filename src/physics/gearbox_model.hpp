@@ -7,9 +7,9 @@
 // {x: selection, y: engagement}. Forces of the mechanism (DOMAIN.md 3,
 // reference/gearshift.md 1.2-1.4 and 2.3):
 //   engagement axis, per gear along s = direction * y (>= 0 toward the gear):
-//     neutral detent | linkage Coulomb friction (the push/return hysteresis)
-//     and light damping | strut (pre-sync) ramp | blocker ring: a stiff
-//     contact that holds the sleeve while the cone friction brings the speed
+//     neutral detent | linkage Coulomb friction with presliding compliance
+//     (the push/return hysteresis: cable hysteresis) and light damping | strut (pre-sync) ramp |
+//     blocker ring: a stiff contact that holds the sleeve while the cone friction brings the speed
 //     difference to zero, then indexes away | free fly | dog-teeth chamfers
 //     (second bump, random tooth alignment per engagement) | in-gear detent
 //     pulling in | elastic end stop;
@@ -64,6 +64,10 @@ struct EngagementParams {
   double neutral_detent_peak_n{12.0};
   double neutral_detent_half_width_m{0.0055};  // force zero again at +-this
   double friction_n{3.0};                      // linkage Coulomb friction
+  // Presliding stiffness of that friction (elasto-plastic: a spring in
+  // series with the Coulomb slider, the compliance of cable, seals and
+  // bushings before they slip). 0: rigid, the knob sticks (Karnopp).
+  double friction_stiffness_n_per_m{0.0};
   double damping_n_s_per_m{8.0};
   double strut_force_n{12.0};     // pre-sync: the struts press the ring on the cone
   double strut_ramp_m{0.001};     // rise (and fall) of the strut force
@@ -254,6 +258,9 @@ class GearboxModel {
   Vec2 position_m_{};
   Vec2 velocity_m_s_{};
   Vec2 mechanism_force_n_{};
+  // The engagement friction's slider (elasto-plastic friction): the knob is
+  // friction_stiffness * (y - anchor) from it, at most friction_n.
+  double friction_anchor_m_{0.0};
   double blocker_force_n_{0.0};
   int active_gear_{-1};
   bool inhibitor_armed_{true};

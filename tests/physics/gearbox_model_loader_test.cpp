@@ -109,6 +109,23 @@ TEST(GearboxModelLoader, PositionsOutOfOrderAreRejectedAtTheirKey) {
       << message;
 }
 
+TEST(GearboxModelLoader, FrictionStiffnessIsOptionalAndNeverNegative) {
+  // The shipped models have rigid linkage friction (Karnopp): no key.
+  EXPECT_EQ(
+      parse_gearbox_model(shipped_text("c635"), "x.toml").engagement.friction_stiffness_n_per_m,
+      0.0);
+  const std::string friction = "friction_n = 3.0 ";
+  const std::string with_key =
+      edited_c635(friction, "friction_stiffness_n_per_m = 10000.0\n" + friction);
+  EXPECT_EQ(parse_gearbox_model(with_key, "x.toml").engagement.friction_stiffness_n_per_m, 1.0e4);
+  const std::string message = error_of([&] {
+    parse_gearbox_model(edited_c635(friction, "friction_stiffness_n_per_m = -1.0\n" + friction),
+                        "x.toml");
+  });
+  EXPECT_NE(message.find("x.toml: engagement.friction_stiffness_n_per_m"), std::string::npos)
+      << message;
+}
+
 TEST(GearboxModelLoader, TypoIsAnUnknownKeyWithASuggestion) {
   const std::string text = edited_c635("cone_friction = 0.1", "cone_frction = 0.1");
   const std::string message = error_of([&] { parse_gearbox_model(text, "x.toml"); });

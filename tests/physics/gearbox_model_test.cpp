@@ -95,29 +95,66 @@ TEST(GearboxModel, ClosedShiftCycleAbsorbsTheOperatorsWork) {
   // the dog teeth, the detent, into the end stop) -> neutral -> R (across
   // the inhibitor) -> neutral: at every instant the work put in covers the
   // energy stored (passivity); back at rest the net work is positive.
-  const GearboxModelParams params = test_box();
+  // With rigid (Karnopp) and with elasto-plastic linkage friction.
+  for (const double friction_stiffness : {0.0, 1.0e4}) {
+    GearboxModelParams params = test_box();
+    params.engagement.friction_stiffness_n_per_m = friction_stiffness;
+    GearboxModel model(params);
+    model.set_attached_mass_kg(kHandMassKg);
+    model.reset({});
+    model.arm_gear(0, 80.0, 1.0);
+    const double initial = model.energy_j();
+    double work_j = 0.0;
+    double worst_j = 0.0;  // min over time of work - (E - E0)
+    const std::vector<Vec2> path = {{-0.02, 0.0}, {-0.02, 0.056}, {-0.02, 0.0}, {0.0, 0.0},
+                                    {-0.04, 0.0}, {-0.04, 0.052}, {-0.04, 0.0}, {0.0, 0.0}};
+    for (const Vec2 target : path) {
+      run(
+          model, 16000, [&](const GearboxModel& m) { return servo(m, target); },
+          [&](const GearboxModel& m, Vec2 f) {
+            work_j += dot(f, m.velocity_m_s()) * kDt;
+            worst_j = std::min(worst_j, work_j - (m.energy_j() - initial));
+          });
+    }
+    EXPECT_GT(work_j, 0.0) << "friction stiffness " << friction_stiffness;
+    // Allowance: the integrator's bounded energy error (~2 % of what the
+    // stiffest contact stores, here < 0.02 J).
+    EXPECT_GE(worst_j, -0.02) << "friction stiffness " << friction_stiffness;
+    EXPECT_LT(std::abs(model.position_m().y), 0.001) << "friction stiffness " << friction_stiffness;
+  }
+}
+
+// The knob in 3rd's gate at s = 10 mm (free travel: no elastic force there)
+// under a push along s that rises over 0.5 s (slowly: a step would make the
+// knob overshoot on the presliding spring) and is then held, for
+// `duration_s` in all; returns its travel.
+double travel_under_push(double friction_stiffness, double push_n, double duration_s) {
+  GearboxModelParams params = test_box();
+  params.engagement.friction_stiffness_n_per_m = friction_stiffness;
   GearboxModel model(params);
   model.set_attached_mass_kg(kHandMassKg);
-  model.reset({});
-  model.arm_gear(0, 80.0, 1.0);
-  const double initial = model.energy_j();
-  double work_j = 0.0;
-  double worst_j = 0.0;  // min over time of work - (E - E0)
-  const std::vector<Vec2> path = {{-0.02, 0.0}, {-0.02, 0.056}, {-0.02, 0.0}, {0.0, 0.0},
-                                  {-0.04, 0.0}, {-0.04, 0.052}, {-0.04, 0.0}, {0.0, 0.0}};
-  for (const Vec2 target : path) {
-    run(
-        model, 16000, [&](const GearboxModel& m) { return servo(m, target); },
-        [&](const GearboxModel& m, Vec2 f) {
-          work_j += dot(f, m.velocity_m_s()) * kDt;
-          worst_j = std::min(worst_j, work_j - (m.energy_j() - initial));
-        });
-  }
-  EXPECT_GT(work_j, 0.0);
-  // Allowance: the integrator's bounded energy error (~2 % of what the
-  // stiffest contact stores, here < 0.02 J).
-  EXPECT_GE(worst_j, -0.02);
-  EXPECT_LT(std::abs(model.position_m().y), 0.001);
+  model.reset({0.0, 0.010});
+  model.arm_gear(kThird, 0.0, 0.0);
+  run(model, static_cast<int>(duration_s / kDt), [&](const GearboxModel& m) {
+    return Vec2{0.0, push_n * std::min(1.0, m.time_s() / 0.5)};
+  });
+  return model.position_m().y - 0.010;
+}
+
+TEST(GearboxModel, ElasticFrictionHoldsAForceInsideTheBandAfterItsPresliding) {
+  const GearboxModelParams params = test_box();
+  const double friction_n = params.engagement.friction_n;
+  constexpr double kStiffness = 1.0e4;
+  // Two thirds of the friction: the knob creeps by F / k and stays there.
+  const double held = travel_under_push(kStiffness, 2.0 / 3.0 * friction_n, 1.0);
+  EXPECT_NEAR(held, 2.0 / 3.0 * friction_n / kStiffness, 0.05 * friction_n / kStiffness);
+  EXPECT_NEAR(travel_under_push(kStiffness, 2.0 / 3.0 * friction_n, 2.0), held,
+              0.05 * friction_n / kStiffness);
+  // Rigid friction holds the same push without any travel.
+  EXPECT_LT(std::abs(travel_under_push(0.0, 2.0 / 3.0 * friction_n, 1.0)), 1e-9);
+  // Beyond the friction the slider slips: the knob keeps going.
+  const double slipping = travel_under_push(kStiffness, 4.0 / 3.0 * friction_n, 0.8);
+  EXPECT_GT(slipping, 5.0 * friction_n / kStiffness);
 }
 
 struct SyncRun {
