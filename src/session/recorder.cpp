@@ -49,6 +49,14 @@ constexpr double kDynamicPushRiseS = 0.06;
 constexpr double kStaticPushN = 20.0;
 constexpr double kStaticPushRiseS = 0.08;
 constexpr double kPushReleaseS = 0.015;
+// The arm's push is force-limited with a velocity limit (reference/
+// gearshift.md 4: "driver = force-limited source (target 40-120 N, rise
+// 30-80 ms) with velocity limit 0.3-1.5 m/s"; Hill's force-velocity
+// relation): it fades linearly to nothing as the knob's speed along the push
+// reaches this (assumption: the middle of that range). Without it the push
+// held through the free fly after the synchronizer drives the knob into the
+// end stop at 2 m/s, and it rebounds 20-27 mm.
+constexpr double kArmMaxSpeedM_S = 0.9;
 // The hand feels the lever blocked when it lags the plan by this much along
 // the stroke while (nearly) not moving.
 constexpr double kBlockedLagM = 0.002;
@@ -517,7 +525,9 @@ RecordResult record(const GearboxModelParams& params, const std::string& model_o
       } else if (!lagging) {
         push_n -= dt * push_n / kPushReleaseS;
       }
-      target.feedforward_force_n += push_direction * push_n;
+      const double push_speed_m_s = dot(knob_m_s, push_direction);
+      const double push_capacity = std::clamp(1.0 - push_speed_m_s / kArmMaxSpeedM_S, 0.0, 1.0);
+      target.feedforward_force_n += push_direction * (push_n * push_capacity);
       const sim::Hand& hand =
           info.trial >= 0 ? hands[static_cast<std::size_t>(info.trial)] : nominal_hand;
       // The arm drives the hand's mass, which grips the knob: the force on

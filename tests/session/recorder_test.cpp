@@ -14,6 +14,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/input_error.hpp"
+#include "gearbox/gearbox_profile.hpp"
+#include "io/gearbox_loader.hpp"
 #include "io/gearbox_model_loader.hpp"
 #include "io/recording.hpp"
 
@@ -151,6 +153,44 @@ TEST(Recorder, StaticEngagementHasAMuchSmallerSyncPeakThanDynamic) {
   }
   EXPECT_LT(static_peak, 0.5 * dynamic_peak);
   EXPECT_LT(static_impulse, 0.1 * dynamic_impulse);
+}
+
+TEST(Recorder, DynamicEngagementStaysInGearWithoutSlammingTheEndStop) {
+  // The arm's push fades with the knob's speed (a force-limited source with
+  // a velocity limit): after the synchronizer the knob flies into the gear
+  // and stays there. Without the limit it went 3 mm into the end stop and
+  // rebounded 20-27 mm, out past the profile's engage threshold.
+  const physics::GearboxModelParams params = c635();
+  const gearbox::GearboxProfile profile = io::load_gearbox_profile("c635");
+  const RecordResult result = record_c635("dynamic:all", 1, 3, 1000.0);
+  const io::Recording& rec = result.recording;
+  ASSERT_EQ(result.truth.engagements.size(), params.gears.size());
+  for (const EngagementTruth& event : result.truth.engagements) {
+    SCOPED_TRACE("gear " + event.gear);
+    const physics::ModelGear& gear = params.gears[params.find_gear(event.gear)];
+    const gearbox::GearProfile* rendered = profile.find_gear(event.gear);
+    ASSERT_NE(rendered, nullptr);
+    const double engaged_m = gear_truth(result.truth, event.gear).engaged_m;
+    const auto s_at = [&](std::size_t i) { return gear.direction * rec.engagement_m[i]; };
+    std::size_t arrival = rec.size();
+    for (std::size_t i = 0; i < rec.size(); ++i) {
+      if (rec.time_s[i] >= event.start_s && s_at(i) > engaged_m - 0.001) {
+        arrival = i;
+        break;
+      }
+    }
+    ASSERT_LT(arrival, rec.size());
+    // The 150 ms after the knob arrives in gear (the hold lasts 300 ms).
+    double deepest_m = 0.0;
+    double shallowest_m = engaged_m;
+    for (std::size_t i = arrival; i < rec.size() && rec.time_s[i] < rec.time_s[arrival] + 0.15;
+         ++i) {
+      deepest_m = std::max(deepest_m, s_at(i));
+      shallowest_m = std::min(shallowest_m, s_at(i));
+    }
+    EXPECT_LT(deepest_m, gear.end_stop_m + 0.001);
+    EXPECT_GT(shallowest_m, rendered->engage_threshold_m);
+  }
 }
 
 TEST(Recorder, CrossgateSweepVisitsEveryPlaneIncludingR) {
