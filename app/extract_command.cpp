@@ -209,7 +209,7 @@ void add_extract_command(CLI::App& parent, Action& action) {
   cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the summary");
   cmd->callback([args, &action]() {
     action = [args]() {
-      const gearbox::GearboxProfile pattern = io::load_gearbox_profile(args->pattern);
+      const gearbox::GearboxProfile pattern = io::load_gearbox_profile(args->pattern, "--pattern");
       ProgressBar bar(args->progress || isatty(fileno(stderr)) != 0);
       std::vector<io::Recording> recordings;
       recordings.reserve(args->recordings.size());

@@ -152,7 +152,7 @@ void add_validate_command(CLI::App& parent, Action& action) {
           (!std::isfinite(args->max_travel_rms_percent) || args->max_travel_rms_percent <= 0.0)) {
         throw InputError("--max-travel-rms-percent", "expected a positive percentage, e.g. 3.2");
       }
-      const gearbox::GearboxProfile profile = io::load_gearbox_profile(args->profile);
+      const gearbox::GearboxProfile profile = io::load_gearbox_profile(args->profile, "--profile");
       const io::Recording recording = io::read_recording(args->recording);
       const session::Validation v = session::validate_profile(profile, recording, args->options);
       if (!args->rendered_path.empty()) {

@@ -258,9 +258,9 @@ sim::LeverModel parse_device_preset(std::string_view toml_text, const std::strin
   return model;
 }
 
-sim::LeverModel load_device_preset(const std::string& name_or_path) {
+sim::LeverModel load_device_preset(const std::string& name_or_path, const std::string& option) {
   return load_named(name_or_path, embedded_presets(), kMaxPresetBytes, "device preset",
-                    "device preset", parse_device_preset);
+                    "device preset", parse_device_preset, option);
 }
 
 std::vector<std::string> embedded_preset_names() { return sorted_names(embedded_presets()); }

@@ -20,7 +20,9 @@ inline constexpr std::string_view kDefaultDevicePreset = "thesis-akd";
 sim::LeverModel parse_device_preset(std::string_view toml_text, const std::string& origin);
 // Name of an embedded preset, or a file path (anything containing '/' or
 // ending in ".toml").
-sim::LeverModel load_device_preset(const std::string& name_or_path);
+// An unknown name is an InputError whose where is `option`.
+sim::LeverModel load_device_preset(const std::string& name_or_path,
+                                   const std::string& option = "--device");
 std::vector<std::string> embedded_preset_names();
 
 }  // namespace gearshift::io

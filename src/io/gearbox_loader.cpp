@@ -467,9 +467,9 @@ GearboxProfile parse_gearbox_profile(std::string_view toml_text, const std::stri
   return read_profile(parse_document(toml_text, origin), origin);
 }
 
-GearboxProfile load_gearbox_profile(const std::string& name_or_path) {
+GearboxProfile load_gearbox_profile(const std::string& name_or_path, const std::string& option) {
   return load_named(name_or_path, embedded_gearboxes(), kMaxProfileBytes, "gearbox",
-                    "gearbox profile", parse_gearbox_profile);
+                    "gearbox profile", parse_gearbox_profile, option);
 }
 
 std::vector<std::string> embedded_gearbox_names() { return sorted_names(embedded_gearboxes()); }

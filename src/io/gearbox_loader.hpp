@@ -17,7 +17,11 @@ inline constexpr std::string_view kDefaultGearbox = "c635";
 
 gearbox::GearboxProfile parse_gearbox_profile(std::string_view toml_text,
                                               const std::string& origin);
-gearbox::GearboxProfile load_gearbox_profile(const std::string& name_or_path);
+// A path (contains '/' or ends in ".toml") is read as given; a bare NAME is
+// one of the profiles compiled in from data/gearboxes. An unknown name is an
+// InputError whose where is `option` (the CLI option or field that gave it).
+gearbox::GearboxProfile load_gearbox_profile(const std::string& name_or_path,
+                                             const std::string& option = "gearbox");
 std::vector<std::string> embedded_gearbox_names();
 
 // Checks that every stroke of the profile lies inside what a device can

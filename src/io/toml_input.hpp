@@ -440,7 +440,7 @@ inline std::vector<std::string> sorted_names(const std::vector<EmbeddedPreset>& 
 template <typename Parse>
 auto load_named(const std::string& name_or_path, const std::vector<EmbeddedPreset>& embedded,
                 std::uintmax_t max_bytes, std::string_view what, std::string_view file_kind,
-                Parse&& parse) {
+                Parse&& parse, const std::string& option = "") {
   if (names_a_file(name_or_path)) {
     return parse(read_small_file(name_or_path, max_bytes, file_kind), name_or_path);
   }
@@ -449,9 +449,9 @@ auto load_named(const std::string& name_or_path, const std::vector<EmbeddedPrese
       return parse(preset.toml, std::string(preset.origin));
     }
   }
-  throw InputError("", "unknown " + std::string(what) + " '" + one_line(name_or_path) +
-                           "': expected one of " + join(sorted_names(embedded), ", ") +
-                           " or a path to a .toml file");
+  throw InputError(option, "unknown " + std::string(what) + " '" + one_line(name_or_path) +
+                               "': expected one of " + join(sorted_names(embedded), ", ") +
+                               " or a path to a .toml file");
 }
 
 }  // namespace gearshift::io::toml_input

@@ -333,7 +333,7 @@ ReportInputs load_report_inputs(const ReportOptions& options) {
     inputs.recording = io::read_recording(options.recording_path);
   }
   if (!options.profile.empty()) {
-    inputs.profile = io::load_gearbox_profile(options.profile);
+    inputs.profile = io::load_gearbox_profile(options.profile, "--profile");
     inputs.profile_source = "--profile";
   } else {
     std::vector<std::pair<std::string, std::optional<std::string>>> candidates = {

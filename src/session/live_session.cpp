@@ -392,8 +392,8 @@ LiveSession::LiveSession(const LiveOptions& options) : impl_(std::make_unique<Im
   if (options.gearbox.empty()) {
     throw InputError("--gearbox", "expected a gearbox name or profile file");
   }
-  auto profile =
-      std::make_shared<gearbox::GearboxProfile>(io::load_gearbox_profile(options.gearbox));
+  auto profile = std::make_shared<gearbox::GearboxProfile>(
+      io::load_gearbox_profile(options.gearbox, "--gearbox"));
   check_gearbox_fits_device(*profile, s.model);
   s.profiles.push_back(profile);
 

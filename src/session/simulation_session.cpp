@@ -448,7 +448,7 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
 
   std::optional<gearbox::GearboxProfile> profile;
   if (!options.gearbox.empty()) {
-    profile = io::load_gearbox_profile(options.gearbox);
+    profile = io::load_gearbox_profile(options.gearbox, "--gearbox");
     check_gearbox_fits_device(*profile, model);
   }
 

@@ -391,7 +391,7 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options)
   }
   const sim::LeverModel model = io::load_device_preset(
       options.device.empty() ? std::string(io::kDefaultDevicePreset) : options.device);
-  const gearbox::GearboxProfile profile = io::load_gearbox_profile(options.gearbox);
+  const gearbox::GearboxProfile profile = io::load_gearbox_profile(options.gearbox, "--gearbox");
   const double rate_hz = resolve_control_rate(model, options.rate_hz);
   const std::size_t gears = profile.gears.size();
   // Samples per gear and direction of travel along the gate, binned by

@@ -237,7 +237,23 @@ TEST(Cli, CoContractedGripShiftsThroughEveryGearOfEveryShippedGearboxWithoutViol
 
 TEST(Cli, UnknownGearboxForSimulateIsRejected) {
   const CliResult r = run_cli({"simulate", "--gearbox", "c999"});
-  expect_one_line_error(r, "c999");
+  expect_one_line_error(r, "--gearbox: unknown gearbox 'c999'");
+}
+
+TEST(Cli, UnknownNamesAreErrorsNamingTheOptionThatGaveThem) {
+  const char* source = std::getenv("GEARSHIFT_SOURCE_DIR");
+  const std::string rec =
+      std::string(source != nullptr ? source : ".") + "/data/recordings/c635-crossgate.csv";
+  expect_one_line_error(run_cli({"validate", "--profile", "c999", "--recording", rec}),
+                        "--profile: unknown gearbox 'c999'");
+  expect_one_line_error(
+      run_cli({"extract", rec, "--pattern", "c999", "-o", (scratch_dir() / "x.toml").string()}),
+      "--pattern: unknown gearbox 'c999'");
+  expect_one_line_error(run_cli({"simulate", "--device", "akd-9000"}),
+                        "--device: unknown device preset 'akd-9000'");
+  expect_one_line_error(
+      run_cli({"validate", "--profile", "c635", "--recording", rec, "--device", "akd-9000"}),
+      "--device: unknown device preset 'akd-9000'");
 }
 
 TEST(Cli, JsonSummaryHasTheDocumentedFields) {

@@ -529,8 +529,11 @@ TEST(GearboxLoader, SyntaxErrorNamesTheLine) {
 }
 
 TEST(GearboxLoader, UnknownEmbeddedNameListsTheValidOnes) {
-  expect_error_at([] { load_gearbox_profile("c999"); }, "unknown gearbox 'c999'",
+  expect_error_at([] { load_gearbox_profile("c999"); }, "gearbox: unknown gearbox 'c999'",
                   "expected one of c510, c514, c635 or a path to a .toml file");
+  // The caller names the option that gave the name.
+  expect_error_at([] { load_gearbox_profile("c999", "--pattern"); },
+                  "--pattern: unknown gearbox 'c999'", "expected one of");
   expect_error_at([] { load_gearbox_profile("/nonexistent/x.toml"); }, "/nonexistent/x.toml",
                   "no such file");
 }
