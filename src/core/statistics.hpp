@@ -77,8 +77,9 @@ inline double noise_standard_deviation(const std::vector<double>& y) {
 // carry independent noise (Deming regression): minimises the squared
 // residuals in y plus variance_ratio times those in x, where variance_ratio =
 // var(noise on y) / var(noise on x). Ordinary least squares of y on x would
-// bias the slope toward 0 by the noise on x. Returns NaN when the points do
-// not determine a line (fewer than 2, or no covariance).
+// bias the slope toward 0 by the noise on x. An infinite ratio (x exact) is
+// ordinary least squares of y on x. Returns NaN when the points do not
+// determine a line (fewer than 2, or no covariance).
 inline double deming_slope(const std::vector<double>& x, const std::vector<double>& y,
                            double variance_ratio) {
   if (x.size() < 2 || x.size() != y.size()) {
@@ -96,6 +97,9 @@ inline double deming_slope(const std::vector<double>& x, const std::vector<doubl
   }
   if (sxy == 0.0) {
     return std::numeric_limits<double>::quiet_NaN();
+  }
+  if (std::isinf(variance_ratio)) {
+    return sxy / sxx;
   }
   const double spread = syy - variance_ratio * sxx;
   return (spread + std::sqrt(spread * spread + 4.0 * variance_ratio * sxy * sxy)) / (2.0 * sxy);

@@ -274,14 +274,17 @@ struct BlockerLine {
 };
 
 // Deming regression of force on s over the holds at the blocker, with the
-// recordings' noise ratio; nothing when the holds do not determine a
-// positive stiffness.
+// recordings' noise ratio (least squares when the positions carry no noise,
+// as a noise-free simulated recording); nothing when the holds do not
+// determine a positive stiffness.
 std::optional<BlockerLine> blocker_line(const std::vector<double>& s, const std::vector<double>& f,
                                         double force_noise_n, double position_noise_m) {
-  if (s.size() < 10 || !(position_noise_m > 0.0)) {
+  if (s.size() < 10) {
     return std::nullopt;
   }
-  const double ratio = (force_noise_n * force_noise_n) / (position_noise_m * position_noise_m);
+  const double ratio = position_noise_m > 0.0
+                           ? (force_noise_n * force_noise_n) / (position_noise_m * position_noise_m)
+                           : std::numeric_limits<double>::infinity();
   const double k = deming_slope(s, f, ratio);
   if (!std::isfinite(k) || !(k > 0.0)) {
     return std::nullopt;

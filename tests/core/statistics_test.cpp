@@ -1,6 +1,7 @@
 #include "core/statistics.hpp"
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -51,6 +52,20 @@ TEST(Statistics, DemingSlopeIsUnbiasedWhereLeastSquaresIsAttenuated) {
   // Least squares (ratio -> infinity) is pulled down by 0.2^2 / (0.2^2 + 0.05^2).
   EXPECT_NEAR(deming_slope(x, y, 1e12), 100.0 * 0.04 / 0.0425, 2.0);
   EXPECT_LT(deming_slope(x, y, 1e12), 97.0);
+}
+
+TEST(Statistics, DemingSlopeWithExactXIsLeastSquares) {
+  const std::vector<double> x{0.0, 1.0, 2.0, 3.0, 4.0};
+  const std::vector<double> y{0.1, 2.2, 3.9, 6.3, 7.8};
+  const double mx = mean(x);
+  const double my = mean(y);
+  double sxx = 0.0;
+  double sxy = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxx += (x[i] - mx) * (x[i] - mx);
+    sxy += (x[i] - mx) * (y[i] - my);
+  }
+  EXPECT_NEAR(deming_slope(x, y, std::numeric_limits<double>::infinity()), sxy / sxx, 1e-12);
 }
 
 TEST(Statistics, DemingSlopeOfUncorrelatedPointsIsNotANumber) {

@@ -112,6 +112,31 @@ TEST(ExtractionOnRecorder, RecoversGatesEngagedPositionsAndSyncOfEveryC514Gear) 
   expect_recovers_the_model("c514");
 }
 
+// A simulated recording without sensor noise still gives the blocker line
+// (least squares where the noise ratio is undefined): before, the zero
+// position noise left the sync hold without its line and the push branch
+// 9 N off there.
+TEST(ExtractionOnRecorder, NoiseFreeRecordingStillGivesTheBlockerLine) {
+  session::RecorderOptions options;
+  options.model = source_dir() + "/data/models/c635.toml";
+  options.maneuver = "dynamic:1";
+  options.repetitions = 2;
+  options.rate_hz = 500.0;
+  options.force_noise_n = 0.0;
+  options.position_noise_m = 0.0;
+  const session::RecordResult recorded = session::record(options);
+  ExtractionOptions extraction;
+  extraction.allow_missing_gears = true;
+  const ExtractionResult result =
+      extract_profile({recorded.recording}, io::load_gearbox_profile("c635"), extraction);
+  const auto gear = std::find_if(result.gears.begin(), result.gears.end(),
+                                 [](const GearResult& g) { return g.name == "1"; });
+  ASSERT_NE(gear, result.gears.end());
+  ASSERT_TRUE(gear->blocker_stiffness_n_per_m.has_value());
+  // The model's blocker ring with the linkage in series: 100 N/mm.
+  EXPECT_NEAR(*gear->blocker_stiffness_n_per_m, 1.0e5, 0.1e5);
+}
+
 // The shipped recordings extract to a complete profile with every gear
 // measured and synchronization found in the dynamic file only.
 TEST(ExtractionOnRecorder, ShippedRecordingsGiveAProfileWithEveryGearMeasured) {
