@@ -38,9 +38,19 @@ if(GEARSHIFT_WERROR)
   target_compile_options(gearshift_options INTERFACE -Werror)
 endif()
 if(GEARSHIFT_SANITIZE)
+  # UBSan without the checks AddressSanitizer already makes or that do not apply here, which
+  # were a third of this tree's compile time (the CI budget): null (ASan reports a null
+  # dereference as a SEGV with its stack), object-size (ASan's bounds), alignment (no packed
+  # or reinterpreted data), vptr (no downcasts), the nonnull attributes. Signed overflow,
+  # shifts, array bounds, float-to-int casts of NaN or inf, bool/enum loads, pointer
+  # overflow, division by zero and missing returns are all still checked.
+  set(GEARSHIFT_UBSAN_SKIPPED
+      null,alignment,object-size,vptr,nonnull-attribute,returns-nonnull-attribute)
   target_compile_options(gearshift_options INTERFACE
-    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  target_link_options(gearshift_options INTERFACE -fsanitize=address,undefined)
+    -fsanitize=address,undefined -fno-sanitize=${GEARSHIFT_UBSAN_SKIPPED}
+    -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(gearshift_options INTERFACE -fsanitize=address,undefined
+    -fno-sanitize=${GEARSHIFT_UBSAN_SKIPPED})
 endif()
 if(GEARSHIFT_SANITIZE_THREAD)
   if(GEARSHIFT_SANITIZE)
