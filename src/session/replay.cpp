@@ -14,8 +14,6 @@
 #include "core/input_error.hpp"
 #include "core/statistics.hpp"
 #include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "kinematics/spherical_lever.hpp"
 #include "session/simulation_session.hpp"
 
 namespace gearshift::session {
@@ -37,17 +35,6 @@ std::string sample_where(const io::Recording& recording, std::size_t i) {
     return recording.origin + ":" + std::to_string(recording.line_of_row[i]);
   }
   return recording.origin + ": sample " + std::to_string(i);
-}
-
-// Largest |selection| and |engagement| the device's joint limits allow.
-Vec2 workspace_half_extent_m(const sim::LeverModel& model) {
-  const kinematics::SphericalLever lever(model.geometry);
-  const sim::JointLimitParams& sel = model.axes[0].limits;
-  const sim::JointLimitParams& eng = model.axes[1].limits;
-  return {std::min(std::abs(lever.knob_coordinates({sel.min_rad, 0.0}).x),
-                   std::abs(lever.knob_coordinates({sel.max_rad, 0.0}).x)),
-          std::min(std::abs(lever.knob_coordinates({0.0, eng.min_rad}).y),
-                   std::abs(lever.knob_coordinates({0.0, eng.max_rad}).y))};
 }
 
 void check_options(const ReplayOptions& options) {
@@ -179,8 +166,11 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
       options.device.empty() ? std::string(io::kDefaultDevicePreset) : options.device;
   const sim::LeverModel model = io::load_device_preset(device);
   const double rate_hz = resolve_control_rate(model, options.rate_hz);
-  const Vec2 extent = workspace_half_extent_m(model);
-  io::check_gearbox_fits_workspace(profile, extent.x, extent.y);
+  check_gearbox_fits_device(profile, model);
+  // Largest |selection| and |engagement| the joint limits allow on both sides.
+  const std::array<Vec2, 2> workspace = knob_workspace(model);
+  const Vec2 extent{std::min(std::abs(workspace[0].x), std::abs(workspace[0].y)),
+                    std::min(std::abs(workspace[1].x), std::abs(workspace[1].y))};
   for (std::size_t i = 0; i < recording.size(); ++i) {
     if (std::abs(recording.selection_m[i]) > extent.x ||
         std::abs(recording.engagement_m[i]) > extent.y) {

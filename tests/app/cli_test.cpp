@@ -8,6 +8,7 @@
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -33,13 +34,32 @@ using gearshift::testing_support::CliResult;
 
 std::string slurp(const fs::path& path) { return gearshift::testing_support::read_text(path); }
 
+fs::path scratch_path(const char* test_name) {
+  return fs::path(::testing::TempDir()) /
+         ("gearshift_cli_" + std::to_string(::getpid()) + "_" + test_name);
+}
+
 fs::path scratch_dir() {
-  const fs::path dir = fs::path(::testing::TempDir()) /
-                       ("gearshift_cli_" + std::to_string(::getpid()) + "_" +
-                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  const fs::path dir =
+      scratch_path(::testing::UnitTest::GetInstance()->current_test_info()->name());
   fs::create_directories(dir);
   return dir;
 }
+
+// A passing test's scratch folder is removed; a failing one's stays for a look.
+class RemoveScratchOfPassingTests : public ::testing::EmptyTestEventListener {
+  void OnTestEnd(const ::testing::TestInfo& info) override {
+    if (info.result() != nullptr && info.result()->Passed()) {
+      std::error_code ignored;
+      fs::remove_all(scratch_path(info.name()), ignored);
+    }
+  }
+};
+
+[[maybe_unused]] const bool kScratchCleanupRegistered = [] {
+  ::testing::UnitTest::GetInstance()->listeners().Append(new RemoveScratchOfPassingTests);
+  return true;
+}();
 
 // Starts the CLI with stdout/stderr in files; optionally sends a signal (SIGINT
 // unless told otherwise) after a delay. With `wait_for_log`, the delay starts
