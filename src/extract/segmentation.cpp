@@ -51,6 +51,12 @@ std::size_t half_window_samples(const std::vector<double>& time_s, double half_w
 constexpr double kRestBandFraction = 0.25;
 // Samples in a row beyond the level that mark a departure from a plateau.
 constexpr std::size_t kDepartureSamples = 3;
+// A bounce off the blocker ring right after the touch: at most this far
+// back and this long before the knob settles on the ring (assumption: the
+// rebound of a knob with presliding linkage friction is ~0.7 mm and ~25 ms,
+// docs/recorder.md).
+constexpr double kMaxReboundM = 0.0015;
+constexpr double kReboundLookbackS = 0.06;
 // The engaged hold lies in the deepest quarter of the excursion (assumption:
 // end-stop overshoot <= 3 mm of a 45-55 mm stroke, DOMAIN.md 3).
 constexpr double kEngagedFractionOfDeepest = 0.75;
@@ -108,6 +114,22 @@ Plateau refine_sync_edges(const Plateau& coarse, const std::vector<double>& time
   while (first + 1 < coarse.end && off(first)) {
     ++first;
   }
+  // A knob that hits the ring fast can bounce back a little before it
+  // settles on it: the hold began at the first touch, not after the bounce.
+  // Back from the start, while the knob stays within kMaxReboundM of the
+  // level and kReboundLookbackS of the start, the earliest sample at the
+  // level is the touch (without a bounce there is none before the start).
+  std::size_t touch = first;
+  for (std::size_t i = first; i > from; --i) {
+    const std::size_t j = i - 1;
+    if (corrected[j] < level - kMaxReboundM || time_s[first] - time_s[j] > kReboundLookbackS) {
+      break;
+    }
+    if (corrected[j] >= level - edge_m) {
+      touch = j;
+    }
+  }
+  first = touch;
   std::size_t end = coarse.end;  // exclusive
   while (end < to) {
     bool departed = true;

@@ -162,6 +162,42 @@ TEST_F(SegmentationOnSynthetic, PlacesTheSyncPlateauEdgesWithinTwoSamplesOfTheHo
   }
 }
 
+TEST_F(SegmentationOnSynthetic, SyncPlateauStartsAtTheTouchWhenTheKnobBouncesOffTheRing) {
+  // The knob touches the ring, bounces 0.6 mm back over 25 ms and settles
+  // on it (a fast knob with presliding linkage friction, docs/recorder.md);
+  // the force is the recording's. The hold began at the touch.
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr double kBounceM = 0.0006;
+  constexpr double kBounceS = 0.025;
+  io::Recording bounced = data_.recording;
+  std::vector<std::size_t> dynamic_events;
+  for (std::size_t k = 0; k < data_.truth.events.size(); ++k) {
+    const testing::SyntheticEvent& event = data_.truth.events[k];
+    if (!event.dynamic) {
+      continue;
+    }
+    dynamic_events.push_back(k);
+    const gearbox::GearProfile* gear = profile_.find_gear(event.gear);
+    ASSERT_NE(gear, nullptr);
+    for (std::size_t i = 0; i < bounced.size(); ++i) {
+      const double u = (bounced.time_s[i] - event.sync_start_s) / kBounceS;
+      if (u > 0.0 && u < 1.0) {
+        bounced.engagement_m[i] -= gear->direction * kBounceM * std::sin(kPi * u);
+      }
+    }
+  }
+  ASSERT_FALSE(dynamic_events.empty());
+  const Segmentation seg = segment_recording(bounced, options_for(profile_));
+  ASSERT_EQ(seg.excursions.size(), data_.truth.events.size());
+  for (const std::size_t k : dynamic_events) {
+    const testing::SyntheticEvent& event = data_.truth.events[k];
+    const Excursion& x = seg.excursions[k];
+    ASSERT_TRUE(x.sync.has_value()) << k;
+    EXPECT_NEAR(x.sync->start_s, event.sync_start_s, 0.0021) << k;
+    EXPECT_NEAR(x.sync->end_s, event.sync_end_s, 0.0021) << k;
+  }
+}
+
 TEST_F(SegmentationOnSynthetic, CrossgateRegistrationsLieInTheLaneOutsideEngagements) {
   ASSERT_FALSE(seg_.crossgate_samples.empty());
   double lowest = 1.0;
