@@ -201,7 +201,7 @@ void GearboxModel::reset(Vec2 position_m) noexcept {
   position_m_ = position_m;
   velocity_m_s_ = {};
   mechanism_force_n_ = {};
-  friction_anchor_m_ = position_m.y;
+  friction_force_n_ = 0.0;
   blocker_force_n_ = 0.0;
   inhibitor_armed_ = true;
   for (std::size_t g = 0; g < states_.size(); ++g) {
@@ -406,8 +406,12 @@ double GearboxModel::energy_j() const noexcept {
   const Vec2 p = position_m_;
   const Vec2 v = velocity_m_s_;
   double energy = 0.5 * moving_mass_kg() * dot(v, v);
-  const double presliding_m = p.y - friction_anchor_m_;
-  energy += 0.5 * params_.engagement.friction_stiffness_n_per_m * presliding_m * presliding_m;
+  if (params_.engagement.friction_stiffness_n_per_m > 0.0) {
+    // Dahl's storage function f^2 / (2 sigma): the element dissipates
+    // f^2 |v| / F_c, so kinetic plus potential plus this never grows.
+    energy +=
+        0.5 * friction_force_n_ * friction_force_n_ / params_.engagement.friction_stiffness_n_per_m;
+  }
   energy += selection_potential_j(p.x) + inhibitor_potential_j(p.x);
   energy += detent_potential_j(p.y, params_.engagement.neutral_detent_peak_n,
                                params_.engagement.neutral_detent_half_width_m);
@@ -476,13 +480,13 @@ void GearboxModel::step(Vec2 operator_force_n, double dt_s) noexcept {
   mechanism_force_n_ = mechanism;
 
   // Semi-implicit Euler with Karnopp friction on the selection axis and, on
-  // the engagement axis, Karnopp friction (rigid) or the elasto-plastic
-  // element: a spring to the slider that slips at friction_n.
+  // the engagement axis, Karnopp friction (rigid) or Dahl's presliding
+  // friction (its force f opposes the motion, rising toward friction_n).
   const double mass = moving_mass_kg();
   Vec2 total = operator_force_n + mechanism;
   const bool elastic_friction = eng.friction_stiffness_n_per_m > 0.0;
   if (elastic_friction) {
-    total.y -= eng.friction_stiffness_n_per_m * (p.y - friction_anchor_m_);
+    total.y -= friction_force_n_;
   }
   velocity_m_s_ = {apply_friction(v.x + dt_s * total.x / mass, sel.friction_n, dt_s, mass),
                    elastic_friction
@@ -490,11 +494,16 @@ void GearboxModel::step(Vec2 operator_force_n, double dt_s) noexcept {
                        : apply_friction(v.y + dt_s * total.y / mass, eng.friction_n, dt_s, mass)};
   position_m_ = p + velocity_m_s_ * dt_s;
   time_s_ += dt_s;
-  if (elastic_friction) {
-    // The slider follows once the spring carries more than the friction.
-    const double reach_m = eng.friction_n / eng.friction_stiffness_n_per_m;
-    friction_anchor_m_ =
-        std::clamp(friction_anchor_m_, position_m_.y - reach_m, position_m_.y + reach_m);
+  if (elastic_friction && eng.friction_n > 0.0) {
+    // Dahl (1968): df/dx = sigma (1 - f sgn(dx) / F_c), solved exactly over
+    // the step: f relaxes toward +-F_c as exp(-sigma |dx| / F_c).
+    const double dx = position_m_.y - p.y;
+    if (dx != 0.0) {
+      const double target = dx > 0.0 ? eng.friction_n : -eng.friction_n;
+      const double decay =
+          std::exp(-eng.friction_stiffness_n_per_m * std::abs(dx) / eng.friction_n);
+      friction_force_n_ = target - (target - friction_force_n_) * decay;
+    }
   }
 
   // Synchronizer: the cone torque from this step's blocker force brings the

@@ -64,9 +64,11 @@ struct EngagementParams {
   double neutral_detent_peak_n{12.0};
   double neutral_detent_half_width_m{0.0055};  // force zero again at +-this
   double friction_n{3.0};                      // linkage Coulomb friction
-  // Presliding stiffness of that friction (elasto-plastic: a spring in
-  // series with the Coulomb slider, the compliance of cable, seals and
-  // bushings before they slip). 0: rigid, the knob sticks (Karnopp).
+  // Presliding stiffness of that friction (Dahl's sigma: the slope of the
+  // friction force against travel after a reversal, the compliance of
+  // cable, seals and bushings before they slip; the force approaches
+  // friction_n as 1 - exp(-sigma x / friction_n), dissipating on the way).
+  // 0: rigid, the knob sticks (Karnopp).
   double friction_stiffness_n_per_m{0.0};
   double damping_n_s_per_m{8.0};
   double strut_force_n{12.0};     // pre-sync: the struts press the ring on the cone
@@ -258,9 +260,8 @@ class GearboxModel {
   Vec2 position_m_{};
   Vec2 velocity_m_s_{};
   Vec2 mechanism_force_n_{};
-  // The engagement friction's slider (elasto-plastic friction): the knob is
-  // friction_stiffness * (y - anchor) from it, at most friction_n.
-  double friction_anchor_m_{0.0};
+  // The engagement friction's force against +y motion (Dahl), |f| <= friction_n.
+  double friction_force_n_{0.0};
   double blocker_force_n_{0.0};
   int active_gear_{-1};
   bool inhibitor_armed_{true};

@@ -95,8 +95,8 @@ TEST(GearboxModel, ClosedShiftCycleAbsorbsTheOperatorsWork) {
   // the dog teeth, the detent, into the end stop) -> neutral -> R (across
   // the inhibitor) -> neutral: at every instant the work put in covers the
   // energy stored (passivity); back at rest the net work is positive.
-  // With rigid (Karnopp) and with elasto-plastic linkage friction.
-  for (const double friction_stiffness : {0.0, 1.0e4}) {
+  // With rigid (Karnopp) and with presliding (Dahl) linkage friction.
+  for (const double friction_stiffness : {0.0, 4.0e4}) {
     GearboxModelParams params = test_box();
     params.engagement.friction_stiffness_n_per_m = friction_stiffness;
     GearboxModel model(params);
@@ -141,20 +141,26 @@ double travel_under_push(double friction_stiffness, double push_n, double durati
   return model.position_m().y - 0.010;
 }
 
-TEST(GearboxModel, ElasticFrictionHoldsAForceInsideTheBandAfterItsPresliding) {
+TEST(GearboxModel, PreslidingFrictionHoldsAForceInsideTheBandAfterItsCreep) {
   const GearboxModelParams params = test_box();
   const double friction_n = params.engagement.friction_n;
-  constexpr double kStiffness = 1.0e4;
-  // Two thirds of the friction: the knob creeps by F / k and stays there.
-  const double held = travel_under_push(kStiffness, 2.0 / 3.0 * friction_n, 1.0);
-  EXPECT_NEAR(held, 2.0 / 3.0 * friction_n / kStiffness, 0.05 * friction_n / kStiffness);
-  EXPECT_NEAR(travel_under_push(kStiffness, 2.0 / 3.0 * friction_n, 2.0), held,
-              0.05 * friction_n / kStiffness);
+  constexpr double kStiffness = 4.0e4;
+  // Two thirds of the friction: the knob creeps by at least Dahl's
+  // quasi-static -(F_c / sigma) ln(1 - F / F_c), and by less than twice that
+  // (the knob rings on the presliding spring where the push's ramp starts
+  // and ends, and Dahl's force drifts along with such small cycles), then
+  // stays there.
+  const double push_n = 2.0 / 3.0 * friction_n;
+  const double creep_m = -(friction_n / kStiffness) * std::log(1.0 - push_n / friction_n);
+  const double held = travel_under_push(kStiffness, push_n, 1.0);
+  EXPECT_GE(held, creep_m);
+  EXPECT_LT(held, 2.0 * creep_m);
+  EXPECT_NEAR(travel_under_push(kStiffness, push_n, 2.0), held, 0.1 * creep_m);
   // Rigid friction holds the same push without any travel.
-  EXPECT_LT(std::abs(travel_under_push(0.0, 2.0 / 3.0 * friction_n, 1.0)), 1e-9);
-  // Beyond the friction the slider slips: the knob keeps going.
+  EXPECT_LT(std::abs(travel_under_push(0.0, push_n, 1.0)), 1e-9);
+  // Beyond the friction the knob keeps going.
   const double slipping = travel_under_push(kStiffness, 4.0 / 3.0 * friction_n, 0.8);
-  EXPECT_GT(slipping, 5.0 * friction_n / kStiffness);
+  EXPECT_GT(slipping, 20.0 * creep_m);
 }
 
 struct SyncRun {
