@@ -6,7 +6,6 @@
 #include <limits>
 #include <map>
 #include <string>
-#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -123,38 +122,6 @@ Vec2 RecordedPathFollower::knob_force_n(const sim::KnobKinematics& knob) noexcep
   return hand_.force_n(target_at(knob.time_s + time_offset_s_), knob.position_m, knob.velocity_m_s);
 }
 
-namespace {
-
-// The replayed knob at the control cycles (or physics steps).
-struct CycleSeries {
-  std::vector<double> time_s;
-  std::vector<Vec2> position_m;
-  std::vector<Vec2> force_n;
-};
-
-// The rendered recording at the recording's sample times, and the knob's
-// tracking of the path.
-void fill_rendered(const io::Recording& recording, const ReplayPath& path,
-                   const CycleSeries& series, ReplayResult& result) {
-  io::Recording& out = result.rendered;
-  out.metadata = recording.metadata;
-  std::size_t cursor = 0;
-  double sum_sq = 0.0;
-  for (std::size_t i = 0; i < recording.size(); ++i) {
-    const double t = recording.time_s[i];
-    const Vec2 p = interpolate(series.time_s, series.position_m, t, cursor);
-    std::size_t force_cursor = cursor;
-    const Vec2 f = interpolate(series.time_s, series.force_n, t, force_cursor);
-    out.push_back(t, p.x, p.y, f.x, f.y);
-    const double error = norm(p - path.position_m[i]);
-    sum_sq += error * error;
-    result.max_tracking_error_m = std::max(result.max_tracking_error_m, error);
-  }
-  result.rms_tracking_error_m = std::sqrt(sum_sq / static_cast<double>(recording.size()));
-}
-
-}  // namespace
-
 ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
                               const io::Recording& recording, const ReplayOptions& options) {
   recording.check();
@@ -167,10 +134,7 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
   const sim::LeverModel model = io::load_device_preset(device);
   const double rate_hz = resolve_control_rate(model, options.rate_hz);
   check_gearbox_fits_device(profile, model);
-  // Largest |selection| and |engagement| the joint limits allow on both sides.
-  const std::array<Vec2, 2> workspace = knob_workspace(model);
-  const Vec2 extent{std::min(std::abs(workspace[0].x), std::abs(workspace[0].y)),
-                    std::min(std::abs(workspace[1].x), std::abs(workspace[1].y))};
+  const Vec2 extent = knob_reach_m(model);
   for (std::size_t i = 0; i < recording.size(); ++i) {
     if (std::abs(recording.selection_m[i]) > extent.x ||
         std::abs(recording.engagement_m[i]) > extent.y) {
@@ -210,10 +174,9 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
   const double period_s = rig.period_s();
   const double span_s = recording.time_s.back() - t0 + options.preroll_s;
   const auto cycles = static_cast<std::uint64_t>(std::ceil(span_s / period_s)) + 1;
-  CycleSeries series;
-  std::vector<double>& cycle_time_s = series.time_s;
-  std::vector<Vec2>& cycle_position_m = series.position_m;
-  std::vector<Vec2>& cycle_force_n = series.force_n;
+  std::vector<double> cycle_time_s;
+  std::vector<Vec2> cycle_position_m;
+  std::vector<Vec2> cycle_force_n;
   cycle_time_s.reserve(cycles + 1);
   cycle_position_m.reserve(cycles + 1);
   cycle_force_n.reserve(cycles + 1);
@@ -249,11 +212,25 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
   result.fault = control::to_string(rig.loop().fault());
   result.violations = rig.gearbox_renderer()->violations();
 
-  fill_rendered(recording, path, series, result);
-  result.rendered.origin = recording.origin + " (rendered on " + profile.name + ")";
-  result.rendered.add_meta("replay", "profile " + profile.name + " on device " + model.name +
-                                         ", stability " + result.stability + ", grip " + grip.name +
-                                         ", seed " + std::to_string(options.seed));
+  io::Recording& out = result.rendered;
+  out.origin = recording.origin + " (rendered on " + profile.name + ")";
+  out.metadata = recording.metadata;
+  out.add_meta("replay", "profile " + profile.name + " on device " + model.name + ", stability " +
+                             result.stability + ", grip " + grip.name + ", seed " +
+                             std::to_string(options.seed));
+  std::size_t cursor = 0;
+  double sum_sq = 0.0;
+  for (std::size_t i = 0; i < recording.size(); ++i) {
+    const double t = recording.time_s[i];
+    const Vec2 p = interpolate(cycle_time_s, cycle_position_m, t, cursor);
+    std::size_t force_cursor = cursor;
+    const Vec2 f = interpolate(cycle_time_s, cycle_force_n, t, force_cursor);
+    out.push_back(t, p.x, p.y, f.x, f.y);
+    const double error = norm(p - path.position_m[i]);
+    sum_sq += error * error;
+    result.max_tracking_error_m = std::max(result.max_tracking_error_m, error);
+  }
+  result.rms_tracking_error_m = std::sqrt(sum_sq / static_cast<double>(recording.size()));
   return result;
 }
 
@@ -261,6 +238,21 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
 // Comparison
 
 namespace {
+
+// A group's RMS from its sum of squared errors over `samples`: raw, and with
+// `noise_sq` (what the recorded noise alone puts into that sum) removed.
+ForceError force_error(std::size_t samples, double sum_sq, double noise_sq, double peak_n) {
+  ForceError e;
+  e.samples = samples;
+  if (samples == 0) {
+    return e;
+  }
+  const auto n = static_cast<double>(samples);
+  e.raw_rms_n = std::sqrt(sum_sq / n);
+  e.rms_n = std::sqrt(std::max(0.0, (sum_sq - noise_sq) / n));
+  e.rms_percent = peak_n > 0.0 ? 100.0 * e.rms_n / peak_n : 0.0;
+  return e;
+}
 
 // Accumulates squared errors of one group.
 struct ErrorSum {
@@ -271,63 +263,52 @@ struct ErrorSum {
     sum_sq += error * error;
   }
   ForceError finish(double noise_n, double peak_n) const {
-    ForceError e;
-    e.samples = samples;
-    if (samples == 0) {
-      return e;
-    }
-    const double mean_sq = sum_sq / static_cast<double>(samples);
-    e.raw_rms_n = std::sqrt(mean_sq);
-    e.rms_n = std::sqrt(std::max(0.0, mean_sq - noise_n * noise_n));
-    e.rms_percent = peak_n > 0.0 ? 100.0 * e.rms_n / peak_n : 0.0;
-    return e;
+    return force_error(samples, sum_sq, static_cast<double>(samples) * noise_n * noise_n, peak_n);
   }
 };
 
-// The error's mean per bin of the travel (kTravelBinM of s, per phase and
-// stroke): the difference of the two force-travel characteristics along the
+// The error's mean per bin of the travel (kTravelBinM) for one phase and
+// stroke: the difference of the two force-travel characteristics along the
 // recorded path. The RMS over the bins is weighted by their samples, so it is
 // the sample RMS without the part of the error that averages out at a given
 // position (sensor noise, jitter of a stuck knob on a stiff grip); the
-// recorded noise left in a bin's mean (sigma^2 / n) is removed bin by bin.
+// recorded noise left in a bin's mean (sigma^2 / n, so sigma^2 once per bin
+// in the weighted sum) is removed bin by bin.
 struct TravelSum {
   struct Bin {
     double sum{0.0};
     std::size_t samples{0};
   };
-  std::map<std::tuple<int, int, long>, Bin> bins;
-  void add(Phase phase, Stroke stroke, double position_m, double error) {
-    Bin& bin = bins[{static_cast<int>(phase), stroke == Stroke::Push ? 0 : 1,
-                     std::lround(std::floor(position_m / kTravelBinM))}];
+  std::map<long, Bin> bins;
+  void add(double position_m, double error) {
+    Bin& bin = bins[std::lround(std::floor(position_m / kTravelBinM))];
     bin.sum += error;
     ++bin.samples;
   }
-  void add_all(const TravelSum& other) {
-    for (const auto& [key, bin] : other.bins) {
-      Bin& mine = bins[key];
-      mine.sum += bin.sum;
-      mine.samples += bin.samples;
+  // What force_error needs, summable over groups whose bins are disjoint.
+  struct Totals {
+    std::size_t samples{0};
+    std::size_t bins{0};
+    double weighted_sq{0.0};  // sum over the bins of samples * mean^2
+    Totals& operator+=(const Totals& other) {
+      samples += other.samples;
+      bins += other.bins;
+      weighted_sq += other.weighted_sq;
+      return *this;
     }
-  }
-  ForceError finish(double noise_n, double peak_n) const {
-    ForceError e;
-    double raw = 0.0;
-    double corrected = 0.0;
-    for (const auto& [key, bin] : bins) {
-      const double n = static_cast<double>(bin.samples);
-      const double mean = bin.sum / n;
-      raw += n * mean * mean;
-      corrected += n * mean * mean - noise_n * noise_n;
-      e.samples += bin.samples;
+    ForceError finish(double noise_n, double peak_n) const {
+      return force_error(samples, weighted_sq, static_cast<double>(bins) * noise_n * noise_n,
+                         peak_n);
     }
-    if (e.samples == 0) {
-      return e;
+  };
+  Totals totals() const {
+    Totals t;
+    for (const auto& [index, bin] : bins) {
+      t.samples += bin.samples;
+      ++t.bins;
+      t.weighted_sq += bin.sum * bin.sum / static_cast<double>(bin.samples);
     }
-    const double total = static_cast<double>(e.samples);
-    e.raw_rms_n = std::sqrt(raw / total);
-    e.rms_n = std::sqrt(std::max(0.0, corrected / total));
-    e.rms_percent = peak_n > 0.0 ? 100.0 * e.rms_n / peak_n : 0.0;
-    return e;
+    return t;
   }
 };
 
@@ -385,8 +366,7 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
       all.add(error);
       const std::size_t stroke = label.stroke == Stroke::Push ? 0 : 1;
       phases[static_cast<std::size_t>(label.phase)][stroke].add(error);
-      travel[static_cast<std::size_t>(label.phase)][stroke].add(label.phase, label.stroke,
-                                                                label.s_m, error);
+      travel[static_cast<std::size_t>(label.phase)][stroke].add(label.s_m, error);
       gear.peak_force_n = std::max(gear.peak_force_n, std::abs(smooth_engagement_force[k]));
     }
     if (all.samples == 0) {
@@ -396,16 +376,17 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
       gear.engagements += e.gear == g ? 1 : 0;
     }
     gear.error = all.finish(noise_y, gear.peak_force_n);
-    TravelSum whole_travel;
+    TravelSum::Totals whole_travel;
     for (std::size_t stroke = 0; stroke < 2; ++stroke) {
       for (std::size_t p = 0; p < kPhaseCount; ++p) {
         if (phases[p][stroke].samples == 0) {
           continue;
         }
-        whole_travel.add_all(travel[p][stroke]);
+        const TravelSum::Totals phase_travel = travel[p][stroke].totals();
+        whole_travel += phase_travel;
         gear.phases.push_back({static_cast<Phase>(p), stroke == 0 ? Stroke::Push : Stroke::Pull,
                                phases[p][stroke].finish(noise_y, gear.peak_force_n),
-                               travel[p][stroke].finish(noise_y, gear.peak_force_n)});
+                               phase_travel.finish(noise_y, gear.peak_force_n)});
       }
     }
     gear.travel_error = whole_travel.finish(noise_y, gear.peak_force_n);
@@ -429,7 +410,7 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
   }
 
   ErrorSum lane;
-  TravelSum lane_travel;
+  std::array<TravelSum, 2> lane_travel{};  // toward +selection, toward -selection
   const SmoothedSignal smooth_selection =
       smooth_local_quadratic(recorded.time_s, recorded.selection_m, kPeakSmoothingS);
   const double lane_m = profile.grid.neutral_lane_half_width_m;
@@ -440,15 +421,16 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
     const double error = rendered.force_selection_n[k] - recorded.force_selection_n[k];
     lane.add(error);
     // Along selection; the direction of travel stands for the stroke.
-    lane_travel.add(Phase::NeutralDetent,
-                    smooth_selection.derivative[k] >= 0.0 ? Stroke::Push : Stroke::Pull,
-                    smooth_selection.value[k], error);
+    lane_travel[smooth_selection.derivative[k] >= 0.0 ? 0 : 1].add(smooth_selection.value[k],
+                                                                   error);
     report.crossgate.peak_force_n =
         std::max(report.crossgate.peak_force_n, std::abs(smooth_selection_force[k]));
   }
   report.crossgate.error = lane.finish(report.force_noise_n[0], report.crossgate.peak_force_n);
+  TravelSum::Totals lane_totals = lane_travel[0].totals();
+  lane_totals += lane_travel[1].totals();
   report.crossgate.travel_error =
-      lane_travel.finish(report.force_noise_n[0], report.crossgate.peak_force_n);
+      lane_totals.finish(report.force_noise_n[0], report.crossgate.peak_force_n);
   report.crossgate.recorded = recorded_quality.crossgate;
   report.crossgate.rendered = rendered_quality.crossgate;
   return report;

@@ -422,12 +422,17 @@ std::array<Vec2, 2> knob_workspace(const sim::LeverModel& model) {
           Vec2{std::min(eng_a, eng_b), std::max(eng_a, eng_b)}};
 }
 
+Vec2 knob_reach_m(const sim::LeverModel& model) {
+  const std::array<Vec2, 2> range = knob_workspace(model);
+  return {std::min(std::abs(range[0].x), std::abs(range[0].y)),
+          std::min(std::abs(range[1].x), std::abs(range[1].y))};
+}
+
 void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
                                const sim::LeverModel& model) {
   // The pattern must fit on both sides of neutral: the nearer limit counts.
-  const std::array<Vec2, 2> range = knob_workspace(model);
-  io::check_gearbox_fits_workspace(profile, std::min(std::abs(range[0].x), std::abs(range[0].y)),
-                                   std::min(std::abs(range[1].x), std::abs(range[1].y)));
+  const Vec2 reach = knob_reach_m(model);
+  io::check_gearbox_fits_workspace(profile, reach.x, reach.y);
 }
 
 SimulationResult run_simulation(const SimulationOptions& options, const std::atomic<bool>* stop) {

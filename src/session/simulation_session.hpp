@@ -105,6 +105,9 @@ std::unique_ptr<sim::ForceExpectation> make_gearbox_expectation(
 // {min, max} of the knob's selection and of its engagement at the device's
 // joint limits (an axis may map to the knob with either sign).
 std::array<Vec2, 2> knob_workspace(const sim::LeverModel& model);
+// The largest |selection| and |engagement| the knob reaches on both sides of
+// neutral: on each axis the nearer joint limit.
+Vec2 knob_reach_m(const sim::LeverModel& model);
 // InputError unless the profile's pattern lies inside the device's
 // workspace at the knob (io::check_gearbox_fits_workspace).
 void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
