@@ -145,13 +145,13 @@ void add_validate_command(CLI::App& parent, Action& action) {
     const bool has_limit = cmd->count("--max-rms-percent") > 0;
     const bool has_travel_limit = cmd->count("--max-travel-rms-percent") > 0;
     action = [args, has_limit, has_travel_limit]() {
-      if (has_limit && (!std::isfinite(args->max_rms_percent) || args->max_rms_percent <= 0.0)) {
-        throw InputError("--max-rms-percent", "expected a positive percentage, e.g. 3.2");
-      }
-      if (has_travel_limit &&
-          (!std::isfinite(args->max_travel_rms_percent) || args->max_travel_rms_percent <= 0.0)) {
-        throw InputError("--max-travel-rms-percent", "expected a positive percentage, e.g. 3.2");
-      }
+      const auto check_limit = [](bool given, double percent, const char* option) {
+        if (given && (!std::isfinite(percent) || percent <= 0.0)) {
+          throw InputError(option, "expected a positive percentage, e.g. 3.2");
+        }
+      };
+      check_limit(has_limit, args->max_rms_percent, "--max-rms-percent");
+      check_limit(has_travel_limit, args->max_travel_rms_percent, "--max-travel-rms-percent");
       const gearbox::GearboxProfile profile = io::load_gearbox_profile(args->profile, "--profile");
       const io::Recording recording = io::read_recording(args->recording);
       const session::Validation v = session::validate_profile(profile, recording, args->options);

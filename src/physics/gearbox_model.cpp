@@ -484,17 +484,17 @@ void GearboxModel::step(Vec2 operator_force_n, double dt_s) noexcept {
   // friction (its force f opposes the motion, rising toward friction_n).
   const double mass = moving_mass_kg();
   Vec2 total = operator_force_n + mechanism;
-  const bool elastic_friction = eng.friction_stiffness_n_per_m > 0.0;
-  if (elastic_friction) {
+  const bool presliding_friction = eng.friction_stiffness_n_per_m > 0.0;
+  if (presliding_friction) {
     total.y -= friction_force_n_;
   }
   velocity_m_s_ = {apply_friction(v.x + dt_s * total.x / mass, sel.friction_n, dt_s, mass),
-                   elastic_friction
+                   presliding_friction
                        ? v.y + dt_s * total.y / mass
                        : apply_friction(v.y + dt_s * total.y / mass, eng.friction_n, dt_s, mass)};
   position_m_ = p + velocity_m_s_ * dt_s;
   time_s_ += dt_s;
-  if (elastic_friction && eng.friction_n > 0.0) {
+  if (presliding_friction && eng.friction_n > 0.0) {
     // Dahl (1968): df/dx = sigma (1 - f sgn(dx) / F_c), solved exactly over
     // the step: f relaxes toward +-F_c as exp(-sigma |dx| / F_c).
     const double dx = position_m_.y - p.y;

@@ -34,6 +34,12 @@ using gearshift::testing_support::CliResult;
 
 std::string slurp(const fs::path& path) { return gearshift::testing_support::read_text(path); }
 
+// The source tree (data/), as ctest gives it.
+std::string source_dir() {
+  const char* dir = std::getenv("GEARSHIFT_SOURCE_DIR");
+  return dir != nullptr ? dir : ".";
+}
+
 fs::path scratch_path(const char* test_name) {
   return fs::path(::testing::TempDir()) /
          ("gearshift_cli_" + std::to_string(::getpid()) + "_" + test_name);
@@ -184,8 +190,7 @@ TEST(Cli, GearboxShowDrawsThePatternAndEveryGear) {
 }
 
 TEST(Cli, GearboxCheckAcceptsShippedFilesOnBothDevices) {
-  const std::string source =
-      std::getenv("GEARSHIFT_SOURCE_DIR") ? std::getenv("GEARSHIFT_SOURCE_DIR") : ".";
+  const std::string source = source_dir();
   for (const char* name : {"c510", "c514", "c635"}) {
     for (const char* device : {"thesis-akd", "thesis-dc"}) {
       const CliResult r = run_cli(
@@ -198,8 +203,7 @@ TEST(Cli, GearboxCheckAcceptsShippedFilesOnBothDevices) {
 
 TEST(Cli, GearboxCheckNamesTheBadKey) {
   const fs::path file = scratch_dir() / "bad.toml";
-  const std::string source =
-      std::getenv("GEARSHIFT_SOURCE_DIR") ? std::getenv("GEARSHIFT_SOURCE_DIR") : ".";
+  const std::string source = source_dir();
   std::string text = slurp(fs::path(source) / "data/gearboxes/c635.toml");
   const auto at = text.find("format = \"gearshift-gearbox\"");
   ASSERT_NE(at, std::string::npos);
@@ -261,9 +265,7 @@ TEST(Cli, UnknownGearboxForSimulateIsRejected) {
 }
 
 TEST(Cli, UnknownNamesAreErrorsNamingTheOptionThatGaveThem) {
-  const char* source = std::getenv("GEARSHIFT_SOURCE_DIR");
-  const std::string rec =
-      std::string(source != nullptr ? source : ".") + "/data/recordings/c635-crossgate.csv";
+  const std::string rec = source_dir() + "/data/recordings/c635-crossgate.csv";
   expect_one_line_error(run_cli({"validate", "--profile", "c999", "--recording", rec}),
                         "--profile: unknown gearbox 'c999'");
   expect_one_line_error(
