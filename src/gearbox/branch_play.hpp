@@ -3,10 +3,10 @@
 // extremum since the last reversal, whatever the speed or the step size, and
 // the return branch's weight is the fraction of that band travelled back. It
 // is continuous across a reversal (|change| <= |ds| / hysteresis per update)
-// and rate-independent: the elasto-plastic (presliding) friction of the
-// linkage as the renderer gives it, F = (1 - beta) push(s) + beta pull(s).
-// Used by the state machine (gears), the renderer (the neutral detent) and
-// extraction (identifying the band from a recording). Real-time safe.
+// and rate-independent: the linkage's friction with presliding as the
+// renderer gives it, F = (1 - beta) push(s) + beta pull(s).
+// Used by the state machine (gears) and the renderer (the neutral detent).
+// Real-time safe.
 #pragma once
 
 namespace gearshift::gearbox {
