@@ -312,6 +312,83 @@ struct TravelSum {
   }
 };
 
+// Residual sum of squares of the least-squares line of f on s over
+// [begin, end): all of f's variation when s does not move.
+double line_residual_sq(const std::vector<double>& s, const std::vector<double>& f,
+                        std::size_t begin, std::size_t end) {
+  const auto n = static_cast<double>(end - begin);
+  double s_mean = 0.0;
+  double f_mean = 0.0;
+  for (std::size_t i = begin; i < end; ++i) {
+    s_mean += s[i];
+    f_mean += f[i];
+  }
+  s_mean /= n;
+  f_mean /= n;
+  double ss = 0.0;
+  double sf = 0.0;
+  double ff = 0.0;
+  for (std::size_t i = begin; i < end; ++i) {
+    const double ds = s[i] - s_mean;
+    const double df = f[i] - f_mean;
+    ss += ds * ds;
+    sf += ds * df;
+    ff += df * df;
+  }
+  // Below a nanometre of spread the slope is not determined.
+  return ss > n * 1e-18 ? std::max(0.0, ff - sf * sf / ss) : ff;
+}
+
+// Accumulates the standstill runs of one gear (kStandstillRangeM).
+struct StandstillSum {
+  std::size_t samples{0};  // inside runs
+  double residual_sq{0.0};
+  ForceError finish(std::size_t gear_samples, double noise_n, double peak_n) const {
+    return force_error(gear_samples, residual_sq, static_cast<double>(samples) * noise_n * noise_n,
+                       peak_n);
+  }
+};
+
+StandstillSum standstill_of_gear(int gear, const Segmentation& segmentation,
+                                 const io::Recording& recorded,
+                                 const std::vector<double>& smooth_selection_m,
+                                 const std::vector<double>& smooth_engagement_m) {
+  StandstillSum sum;
+  const std::vector<SampleLabel>& labels = segmentation.labels;
+  const std::size_t n = labels.size();
+  std::size_t begin = 0;
+  while (begin < n) {
+    if (labels[begin].gear != gear) {
+      ++begin;
+      continue;
+    }
+    double x_lo = smooth_selection_m[begin];
+    double x_hi = x_lo;
+    double y_lo = smooth_engagement_m[begin];
+    double y_hi = y_lo;
+    std::size_t end = begin + 1;
+    for (; end < n && labels[end].gear == gear; ++end) {
+      const double x = smooth_selection_m[end];
+      const double y = smooth_engagement_m[end];
+      if (std::max(x_hi, x) - std::min(x_lo, x) > kStandstillRangeM ||
+          std::max(y_hi, y) - std::min(y_lo, y) > kStandstillRangeM) {
+        break;
+      }
+      x_lo = std::min(x_lo, x);
+      x_hi = std::max(x_hi, x);
+      y_lo = std::min(y_lo, y);
+      y_hi = std::max(y_hi, y);
+    }
+    if (recorded.time_s[end - 1] - recorded.time_s[begin] >= kStandstillMinS) {
+      sum.samples += end - begin;
+      sum.residual_sq +=
+          line_residual_sq(smooth_engagement_m, recorded.force_engagement_n, begin, end);
+    }
+    begin = end;
+  }
+  return sum;
+}
+
 void check_same_time_base(const io::Recording& recorded, const io::Recording& rendered) {
   if (rendered.size() != recorded.size()) {
     throw InputError(rendered.origin, "expected " + std::to_string(recorded.size()) +
@@ -349,6 +426,12 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
       smooth_local_quadratic(recorded.time_s, recorded.force_engagement_n, kPeakSmoothingS).value;
   const std::vector<double> smooth_selection_force =
       smooth_local_quadratic(recorded.time_s, recorded.force_selection_n, kPeakSmoothingS).value;
+  const SmoothedSignal smooth_selection =
+      smooth_local_quadratic(recorded.time_s, recorded.selection_m, kPeakSmoothingS);
+  const std::vector<double> still_selection =
+      smooth_local_quadratic(recorded.time_s, recorded.selection_m, kStandstillSmoothingS).value;
+  const std::vector<double> still_engagement =
+      smooth_local_quadratic(recorded.time_s, recorded.engagement_m, kStandstillSmoothingS).value;
 
   const double noise_y = report.force_noise_n[1];
   for (std::size_t g = 0; g < profile.gears.size(); ++g) {
@@ -390,6 +473,9 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
       }
     }
     gear.travel_error = whole_travel.finish(noise_y, gear.peak_force_n);
+    gear.standstill = standstill_of_gear(static_cast<int>(g), segmentation, recorded,
+                                         still_selection, still_engagement)
+                          .finish(all.samples, noise_y, gear.peak_force_n);
     const auto metrics_of = [&](const ShiftQuality& quality) {
       for (const GearMetrics& m : quality.gears) {
         if (m.gear == gear.gear) {
@@ -411,8 +497,6 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
 
   ErrorSum lane;
   std::array<TravelSum, 2> lane_travel{};  // toward +selection, toward -selection
-  const SmoothedSignal smooth_selection =
-      smooth_local_quadratic(recorded.time_s, recorded.selection_m, kPeakSmoothingS);
   const double lane_m = profile.grid.neutral_lane_half_width_m;
   for (std::size_t k = 0; k < n; ++k) {
     if (segmentation.labels[k].gear >= 0 || std::abs(recorded.engagement_m[k]) >= lane_m) {
@@ -499,6 +583,7 @@ nlohmann::json to_json(const ValidationReport& r) {
          {"raw_rms_n", g.error.raw_rms_n},
          {"rms_percent", g.error.rms_percent},
          {"travel", error_json(g.travel_error)},
+         {"standstill", error_json(g.standstill)},
          {"phases", phases},
          {"metrics", {{"recorded", to_json(g.recorded)}, {"rendered", to_json(g.rendered)}}}});
   }

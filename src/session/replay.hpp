@@ -143,6 +143,24 @@ struct ForceError {
 // friction against a stiff grip) does not count; everything systematic does.
 inline constexpr double kTravelBinM = 0.0005;
 
+// What no rendering driven by the knob's position can reproduce: the
+// recorded force's variation while the knob stood still. A standstill is a
+// run of consecutive samples of one gear, at least kStandstillMinS long, in
+// which the recorded position (smoothed over +-kStandstillSmoothingS as the
+// replay's path, both axes)
+// stays inside a square of side kStandstillRangeM. Such a rendering gives
+// one force at one position, so over a run it follows at most the
+// least-squares line of force on s; the residual of that line, summed over
+// the runs and divided by ALL the gear's samples, is a lower bound for the
+// gear's RMS error (the recorded noise is removed as for the error). In a
+// static engagement it is the operator's force wandering while the linkage
+// sticks in Coulomb friction or the knob rests on the blocker ring.
+// Assumptions: 0.1 mm is about 3 x the position noise left after the
+// smoothing at 0.05 mm sensor noise, and 20 ms holds 10 samples at 500 Hz.
+inline constexpr double kStandstillRangeM = 0.0001;
+inline constexpr double kStandstillMinS = 0.020;
+inline constexpr double kStandstillSmoothingS = 0.010;
+
 struct PhaseComparison {
   Phase phase{Phase::NeutralDetent};
   Stroke stroke{Stroke::Push};
@@ -158,6 +176,7 @@ struct GearComparison {
   double peak_force_n{0.0};
   ForceError error;                     // all samples of the gear, along engagement
   ForceError travel_error;              // along the gear's travel (kTravelBinM)
+  ForceError standstill;                // lower bound of `error` (kStandstillRangeM)
   std::vector<PhaseComparison> phases;  // phases with samples, push then pull
   GearMetrics recorded;
   GearMetrics rendered;

@@ -14,6 +14,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -329,6 +331,8 @@ TEST(Validation, ReportJsonHasGearsPhasesMetricsAndWorst) {
   EXPECT_EQ(g["gear"], "1");
   EXPECT_TRUE(g["rms_n"].is_number());
   EXPECT_TRUE(g["rms_percent"].is_number());
+  EXPECT_DOUBLE_EQ(g["standstill"]["rms_n"].get<double>(),
+                   self_validation().report.gears[0].standstill.rms_n);
   ASSERT_TRUE(g["phases"].is_array());
   ASSERT_FALSE(g["phases"].empty());
   EXPECT_TRUE(g["phases"][0].contains("phase"));
@@ -363,7 +367,7 @@ constexpr double kPlayM = 0.001;  // selection range while engaged
 // at 31 mm), hold engaged at 50 mm with the selection rattling in its play,
 // pull out (in-gear detent at 48 mm), back across the lane. `direction`
 // +1: gear 1, -1: gear 2.
-void append_engagement(io::Recording& rec, int direction) {
+void append_engagement(io::Recording& rec, int direction, double sync_hold_s = kSyncHoldS) {
   double t = rec.size() > 0 ? rec.time_s.back() + kDt : 0.0;
   const double plane = -0.02;
   const double d = direction;
@@ -384,7 +388,7 @@ void append_engagement(io::Recording& rec, int direction) {
     const double detent = s < 0.006 ? 7.0 * std::sin(kPi * s / 0.006) : 0.0;
     add(plane, s, 0.0, 5.0 + detent);
   }
-  const int hold = static_cast<int>(std::lround(kSyncHoldS / kDt));
+  const int hold = static_cast<int>(std::lround(sync_hold_s / kDt));
   for (int i = 0; i <= hold; ++i) {
     add(plane, kSyncS, 0.0, 5.0 + (kSyncPeakN - 5.0) * std::sin(kPi * i / hold));
   }
@@ -416,11 +420,11 @@ void append_engagement(io::Recording& rec, int direction) {
   }
 }
 
-io::Recording synthetic_recording(int direction, int repetitions) {
+io::Recording synthetic_recording(int direction, int repetitions, double sync_hold_s = kSyncHoldS) {
   io::Recording rec;
   rec.origin = "synthetic";
   for (int r = 0; r < repetitions; ++r) {
-    append_engagement(rec, direction);
+    append_engagement(rec, direction, sync_hold_s);
   }
   rec.check();
   return rec;
@@ -528,6 +532,75 @@ TEST(Validation, TravelErrorRemovesTheRecordedNoiseLeftInEachBin) {
   EXPECT_GT(gear.travel_error.raw_rms_n, 0.2 * kForceNoiseN);
   EXPECT_LT(gear.travel_error.rms_n, 0.2 * kForceNoiseN);
   EXPECT_LE(gear.travel_error.rms_n, gear.travel_error.raw_rms_n);
+}
+
+// The standstill figure: the recorded force's variation while the knob
+// stood still, which a rendering driven by the position cannot follow.
+
+TEST(Validation, StandstillFigureIsTheForceThatChangedWhileTheKnobStoodStill) {
+  const GearboxProfile profile = io::load_gearbox_profile("c635");
+  constexpr int kRepetitions = 3;
+  // A long hold, so that the few samples around it that the smoothing
+  // draws into the run weigh little.
+  constexpr double kHoldS = 0.6;
+  const io::Recording recorded = synthetic_recording(+1, kRepetitions, kHoldS);
+  // Rendered = recorded: no error, but the synchronizer holds stay what they are.
+  const ValidationReport report = compare_recordings(profile, recorded, recorded);
+  ASSERT_EQ(report.gears.size(), 1U);
+  const GearComparison& gear = report.gears[0];
+  EXPECT_LT(gear.error.raw_rms_n, 1e-9);
+  // Each hold stands at 16 mm while its force runs through a 75 N half sine.
+  constexpr double kPi = 3.14159265358979323846;
+  const int hold = static_cast<int>(std::lround(kHoldS / kDt));
+  double sum = 0.0;
+  double sum_sq = 0.0;
+  for (int i = 0; i <= hold; ++i) {
+    const double f = 5.0 + (kSyncPeakN - 5.0) * std::sin(kPi * i / hold);
+    sum += f;
+    sum_sq += f * f;
+  }
+  const double n_hold = hold + 1.0;
+  const double hold_sq = sum_sq - sum * sum / n_hold;
+  const double expected_n =
+      std::sqrt(kRepetitions * hold_sq / static_cast<double>(gear.error.samples));
+  // Those few samples and the line of force on s through their smoothed
+  // positions take up 0.7 % of it.
+  EXPECT_NEAR(gear.standstill.rms_n, expected_n, 0.01 * expected_n);
+  EXPECT_NEAR(gear.standstill.rms_percent, 100.0 * gear.standstill.rms_n / gear.peak_force_n, 1e-9);
+}
+
+TEST(Validation, StandstillFigureBoundsTheErrorOfEveryRenderingThatFollowsThePosition) {
+  const GearboxProfile profile = io::load_gearbox_profile("c635");
+  const io::Recording recorded = synthetic_recording(+1, 3);
+  // The best a function of (s, direction of travel) can do: the recorded
+  // force's mean per 0.1 mm of s and stroke.
+  std::map<std::pair<long, bool>, std::pair<double, int>> bins;
+  const auto key = [&](std::size_t k) {
+    const bool out = k > 0 && recorded.engagement_m[k] < recorded.engagement_m[k - 1];
+    return std::make_pair(std::lround(std::floor(recorded.engagement_m[k] / 1e-4)), out);
+  };
+  for (std::size_t k = 0; k < recorded.size(); ++k) {
+    auto& bin = bins[key(k)];
+    bin.first += recorded.force_engagement_n[k];
+    ++bin.second;
+  }
+  const std::vector<std::function<double(std::size_t, double)>> renderings{
+      [](std::size_t, double) { return 0.0; }, [](std::size_t, double s) { return 800.0 * s; },
+      [&](std::size_t k, double) {
+        const auto& bin = bins.at(key(k));
+        return bin.first / bin.second;
+      }};
+  for (std::size_t r = 0; r < renderings.size(); ++r) {
+    io::Recording rendered = recorded;
+    for (std::size_t k = 0; k < rendered.size(); ++k) {
+      rendered.force_engagement_n[k] = renderings[r](k, recorded.engagement_m[k]);
+    }
+    const ValidationReport report = compare_recordings(profile, recorded, rendered);
+    ASSERT_EQ(report.gears.size(), 1U);
+    const GearComparison& gear = report.gears[0];
+    EXPECT_GT(gear.standstill.rms_n, 5.0);
+    EXPECT_GE(gear.error.rms_n, gear.standstill.rms_n) << "rendering " << r;
+  }
 }
 
 TEST(ShiftQuality, EngagementTowardMinusEngagementIsTheOtherGearOfThePlane) {
