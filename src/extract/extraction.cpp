@@ -157,15 +157,16 @@ Knots bin_average(const std::vector<double>& x, const std::vector<double>& y, do
   return out;
 }
 
-// The best free-knot fit (fit::fit_piecewise_linear) of binned data.
-Knots fit_knots(const Knots& binned, double min_segment, std::size_t max_segments,
+// The best free-knot fit (fit::fit_piecewise_linear) of the points (samples
+// or bin means).
+Knots fit_knots(const Knots& points, double min_segment, std::size_t max_segments,
                 std::size_t max_candidates) {
   fit::FitOptions options;
   options.min_segments = 1;
   options.max_segments = max_segments;
   options.max_candidates = max_candidates;
   options.min_segment_length = min_segment;
-  const fit::FitResult result = fit::fit_piecewise_linear(binned.x, binned.y, options);
+  const fit::FitResult result = fit::fit_piecewise_linear(points.x, points.y, options);
   const fit::PiecewiseLinearFit& best = result.best();
   return {best.knots_x, best.knots_y};
 }
@@ -809,6 +810,17 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
           add(push, i);
         }
       }
+      // The engaged hold is a stable point of both strokes: the knob comes
+      // to rest there after a push (or a rebound) as well as before the
+      // pull, and the renderer gives the branch of its last travel. So both
+      // branches pass through the hold's force, instead of the push branch
+      // ending on the braking of a fast free fly.
+      for (std::size_t i = x.push_end; i < x.pull_begin; ++i) {
+        add(push, i);
+        if (a.use_pull) {
+          add(pull, i);
+        }
+      }
       if (a.use_pull) {
         for (std::size_t i = x.pull_begin; i < x.end; ++i) {
           if (d * seg.engagement_velocity_m_s[i] < still) {
@@ -877,11 +889,14 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
       for (double& x : mapped.x) {
         x = map_s(x);
       }
+      // Least squares over the samples, not over bin means: the validation's
+      // error weighs every sample, so a position where the knob spends time
+      // (a hold) weighs as much as it does there.
       Knots measured;
       const Knots binned = bin_average(samples.s, samples.force, options.branch_bin_m);
       if (binned.x.size() >= 4) {
-        measured = fit_knots(binned, options.branch_min_segment_m, options.branch_max_segments,
-                             options.branch_max_candidates);
+        measured = fit_knots(Knots{samples.s, samples.force}, options.branch_min_segment_m,
+                             options.branch_max_segments, options.branch_max_candidates);
       }
       Knots knots = pin_neutral(
           extend_with(measured, mapped, 0.0, out.end_stop_m, 0.5 * options.branch_min_segment_m),

@@ -40,8 +40,9 @@ struct ExtractionOptions {
   // Use the pattern's grid.neutral_lane_half_width_m as the lane half width
   // (instead of segmentation.lane_half_width_m).
   bool lane_from_pattern{true};
-  // Fitting of the gear branches (force along s vs s), after averaging the
-  // samples in bins of this width (assumption: 0.1 mm, 2 x position noise).
+  // Fitting of the gear branches (force along s vs s) over the samples; a
+  // branch needs data in at least 4 bins of this width (assumption: 0.1 mm,
+  // 2 x position noise).
   double branch_bin_m{0.0001};
   double branch_min_segment_m{0.0005};  // brief: ~0.5 mm
   // The shipped push branches have 16 segments, 3 of them the plateau that

@@ -112,29 +112,70 @@ TEST(ExtractionOnRecorder, RecoversGatesEngagedPositionsAndSyncOfEveryC514Gear) 
   expect_recovers_the_model("c514");
 }
 
+// Dynamic shifts of the c635 model into gear 1, with the recorder's noise.
+session::RecorderOptions c635_dynamic_shifts_to_first(int repetitions) {
+  session::RecorderOptions options;
+  options.model = source_dir() + "/data/models/c635.toml";
+  options.maneuver = "dynamic:1";
+  options.repetitions = repetitions;
+  options.rate_hz = 500.0;
+  options.seed = 1;
+  return options;
+}
+
+ExtractionResult extract_first_gear_only(const io::Recording& recording) {
+  ExtractionOptions extraction;
+  extraction.allow_missing_gears = true;
+  return extract_profile({recording}, io::load_gearbox_profile("c635"), extraction);
+}
+
 // A simulated recording without sensor noise still gives the blocker line
 // (least squares where the noise ratio is undefined): before, the zero
 // position noise left the sync hold without its line and the push branch
 // 9 N off there.
 TEST(ExtractionOnRecorder, NoiseFreeRecordingStillGivesTheBlockerLine) {
-  session::RecorderOptions options;
-  options.model = source_dir() + "/data/models/c635.toml";
-  options.maneuver = "dynamic:1";
-  options.repetitions = 2;
-  options.rate_hz = 500.0;
+  session::RecorderOptions options = c635_dynamic_shifts_to_first(2);
   options.force_noise_n = 0.0;
   options.position_noise_m = 0.0;
   const session::RecordResult recorded = session::record(options);
-  ExtractionOptions extraction;
-  extraction.allow_missing_gears = true;
-  const ExtractionResult result =
-      extract_profile({recorded.recording}, io::load_gearbox_profile("c635"), extraction);
+  const ExtractionResult result = extract_first_gear_only(recorded.recording);
   const auto gear = std::find_if(result.gears.begin(), result.gears.end(),
                                  [](const GearResult& g) { return g.name == "1"; });
   ASSERT_NE(gear, result.gears.end());
   ASSERT_TRUE(gear->blocker_stiffness_n_per_m.has_value());
   // The model's blocker ring with the linkage in series: 100 N/mm.
   EXPECT_NEAR(*gear->blocker_stiffness_n_per_m, 1.0e5, 0.1e5);
+}
+
+// After a dynamic shift the knob comes to rest in gear: the renderer then
+// gives the branch of its last travel, so both branches must give the force
+// it rests with. Before, the push branch ended on the braking of the fast
+// free fly, and a knob at rest in gear 1 was pushed toward the end stop
+// with 13 N.
+TEST(ExtractionOnRecorder, BothBranchesGiveTheForceTheKnobRestsWithInGear) {
+  const session::RecordResult recorded = session::record(c635_dynamic_shifts_to_first(3));
+  const ExtractionResult result = extract_first_gear_only(recorded.recording);
+  const auto gear = std::find_if(result.profile.gears.begin(), result.profile.gears.end(),
+                                 [](const gearbox::GearProfile& g) { return g.name == "1"; });
+  ASSERT_NE(gear, result.profile.gears.end());
+  // The recorded force along s while the knob rests near the engaged position.
+  const io::Recording& rec = recorded.recording;
+  double sum = 0.0;
+  std::size_t samples = 0;
+  for (std::size_t i = 1; i + 1 < rec.size(); ++i) {
+    const double s = gear->direction * rec.engagement_m[i];
+    const double speed = std::abs(rec.engagement_m[i + 1] - rec.engagement_m[i - 1]) /
+                         (rec.time_s[i + 1] - rec.time_s[i - 1]);
+    if (std::abs(s - gear->engaged_m) < 0.5e-3 && speed < 0.02) {
+      sum += gear->direction * rec.force_engagement_n[i];
+      ++samples;
+    }
+  }
+  ASSERT_GT(samples, 100u);
+  const double rest_n = sum / static_cast<double>(samples);
+  // Within the linkage's friction band (3 N).
+  EXPECT_NEAR(gear->push(gear->engaged_m), rest_n, 3.0);
+  EXPECT_NEAR(gear->pull(gear->engaged_m), rest_n, 3.0);
 }
 
 // The shipped recordings extract to a complete profile with every gear
