@@ -858,6 +858,14 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
                                          profile.grid.neutral_lane_half_width_m + 0.001);
     out.sync_start_m = base.sync_start_m * ratio;
     out.sync_end_m = base.sync_end_m * ratio;
+    // The ring indexes after the measured impulse (gearbox::SyncRelease),
+    // not where the fitted branch happens to drop, if it blocked in every
+    // repetition (at least two): a ring that releases by impulse blocks every
+    // time. A static engagement's hold (engine off) ends when the push
+    // reaches the index force, in some repetitions without any hold, and
+    // keeps the release of its branch.
+    const bool blocked_every_time = peaks.size() >= 2 && peaks.size() == engaged.size();
+    out.sync_impulse_n_s = blocked_every_time ? gear.sync_impulse_n_s.value_or(0.0) : 0.0;
     std::optional<std::pair<double, double>> plateau;
     if (!plateau_lo.empty()) {
       double lo = mean_of(plateau_lo);

@@ -38,6 +38,9 @@ struct GearProfile {
   double disengage_threshold_m{0.03};  // s below which it is no longer engaged (moving out)
   double sync_start_m{0.015};          // synchronizer window along s (state machine)
   double sync_end_m{0.017};
+  // Impulse on the blocker ring after which it indexes (gearbox::SyncRelease);
+  // 0: the release is where the push branch drops (timed by position).
+  double sync_impulse_n_s{0.0};
   double end_stop_m{0.052};  // elastic end stop beyond the engaged position
   double end_stop_stiffness_n_per_m{60000.0};
   double end_stop_damping_n_s_per_m{30.0};

@@ -267,6 +267,7 @@ GearProfile read_gear(const Section& section, const std::vector<PlaneEntry>& pla
       section.number("end_stop_damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
   gear.damping_n_s_per_m = section.number("damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
   gear.backlash_m = section.number("backlash_m", {Domain::NonNegative, "m"});
+  gear.sync_impulse_n_s = section.number_or("sync_impulse_n_s", {Domain::NonNegative, "N*s"}, 0.0);
 
   // 0 < neutral lane < disengage < engage <= engaged < end stop.
   require_above(section, "disengage_threshold_m", gear.disengage_threshold_m,
@@ -300,11 +301,11 @@ std::vector<GearProfile> read_gears(const Section& root, const std::vector<Plane
   std::vector<GearProfile> gears;
   gears.reserve(tables.size());
   for (std::size_t i = 0; i < tables.size(); ++i) {
-    const Section section(
-        *tables[i], fmt::format("gears[{}]", i), root.origin(),
-        {"name", "plane", "direction", "engaged_m", "engage_threshold_m", "disengage_threshold_m",
-         "sync_start_m", "sync_end_m", "end_stop_m", "end_stop_stiffness_n_per_m",
-         "end_stop_damping_n_s_per_m", "damping_n_s_per_m", "backlash_m", "push", "pull"});
+    const Section section(*tables[i], fmt::format("gears[{}]", i), root.origin(),
+                          {"name", "plane", "direction", "engaged_m", "engage_threshold_m",
+                           "disengage_threshold_m", "sync_start_m", "sync_end_m", "end_stop_m",
+                           "end_stop_stiffness_n_per_m", "end_stop_damping_n_s_per_m",
+                           "damping_n_s_per_m", "backlash_m", "sync_impulse_n_s", "push", "pull"});
     GearProfile gear = read_gear(section, planes, grid, interpolation);
     for (std::size_t j = 0; j < gears.size(); ++j) {
       if (gears[j].name == gear.name) {

@@ -139,6 +139,9 @@ std::string format_gearbox_profile(const gearbox::GearboxProfile& profile) {
     append_key(out, "end_stop_damping_n_s_per_m", gear.end_stop_damping_n_s_per_m);
     append_key(out, "damping_n_s_per_m", gear.damping_n_s_per_m);
     append_key(out, "backlash_m", gear.backlash_m);
+    if (gear.sync_impulse_n_s > 0.0) {
+      append_key(out, "sync_impulse_n_s", gear.sync_impulse_n_s);
+    }
     out += "[gears.push]\n";
     append_curve(out, gear.push);
     out += "[gears.pull]\n";

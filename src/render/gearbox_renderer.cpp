@@ -83,6 +83,9 @@ void GearboxRenderer::reset(Vec2 knob_m) noexcept {
   violations_ = GearboxViolations{};
   last_ = GearboxRenderInfo{};
   lane_ = LaneDetent{};
+  sync_.reset();
+  sync_gear_ = kNoGear;
+  has_previous_time_ = false;
   remember(machine_.state());
 }
 
@@ -106,6 +109,8 @@ Vec2 GearboxRenderer::render(const KnobState& knob) noexcept {
   last_.deepest_penetration_m = deepest_m;
   count_violations(state);
   remember(state);
+  previous_time_s_ = knob.time_s;
+  has_previous_time_ = true;
 
   const Vec2 force_n = last_.profile_force_n + last_.wall_force_n + last_.damping_force_n;
   if (!is_finite(force_n)) {
@@ -135,7 +140,19 @@ void GearboxRenderer::engagement_force(const GearboxState& state, const KnobStat
     const double d = static_cast<double>(gear.direction);
     const double s_m = state.gear_position_m;
     const double beta = state.return_blend;
-    const double operator_n = (1.0 - beta) * gear.push(s_m) + beta * gear.pull(s_m);
+    if (state.gear != sync_gear_) {
+      sync_gear_ = state.gear;
+      blocker_ = gearbox::BlockerLine::of(gear);
+      sync_.reset();
+    }
+    // The tick's period for the ring's impulse; a first tick or a jump in
+    // time (a stall, a reset of the clock) adds nothing.
+    const double dt_s = has_previous_time_ ? knob.time_s - previous_time_s_ : 0.0;
+    const double push_n =
+        sync_.push_n(gear, blocker_, s_m, 1.0 - beta, dt_s > 0.0 && dt_s < 0.1 ? dt_s : 0.0);
+    last_.sync_impulse_n_s = sync_.impulse_n_s();
+    last_.sync_released = sync_.released();
+    const double operator_n = (1.0 - beta) * push_n + beta * gear.pull(s_m);
     profile_n = -d * operator_n;
     // Elastic end stop beyond end_stop_m, pushing back toward neutral (-s).
     wall_n = -d * wall_push_n(s_m - gear.end_stop_m, d * vy_m_s, gear.end_stop_stiffness_n_per_m,
@@ -143,6 +160,7 @@ void GearboxRenderer::engagement_force(const GearboxState& state, const KnobStat
     damping_n = -gear.damping_n_s_per_m * vy_m_s;
     lane_ = LaneDetent{};
   } else {
+    sync_gear_ = kNoGear;
     const int side = y_m > 0.0 ? +1 : -1;  // the machine's sign(engagement) rule
     const double side_d = static_cast<double>(side);
     const double depth_m = std::abs(y_m) - grid.neutral_lane_half_width_m;

@@ -15,6 +15,7 @@
 #include "gearbox/branch_play.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "gearbox/state_machines.hpp"
+#include "gearbox/sync_release.hpp"
 #include "render/renderer.hpp"
 
 namespace gearshift::render {
@@ -34,6 +35,10 @@ struct GearboxRenderInfo {
   Vec2 wall_force_n{};     // device force from walls and end stops
   Vec2 damping_force_n{};
   double deepest_penetration_m{0.0};
+  // The blocker ring of the gear under way (gearbox::SyncRelease): impulse
+  // pushed on it so far, and whether it has indexed.
+  double sync_impulse_n_s{0.0};
+  bool sync_released{false};
 };
 
 class GearboxRenderer final : public Renderer {
@@ -85,6 +90,13 @@ class GearboxRenderer final : public Renderer {
   GearboxViolations violations_{};
   GearboxRenderInfo last_{};
   LaneDetent lane_{};
+  // The blocker ring of the gear under way, and its line in the push branch
+  // (found when the gear under way changes).
+  gearbox::SyncRelease sync_{};
+  gearbox::BlockerLine blocker_{};
+  int sync_gear_{gearbox::kNoGear};
+  double previous_time_s_{0.0};
+  bool has_previous_time_{false};
   // The previous tick's state (gate-crossing check, hand-over of the blend
   // from a gear leaving to the lane detent).
   std::size_t previous_plane_{0};

@@ -14,6 +14,7 @@
 
 #include "extract/extraction.hpp"
 #include "gearbox/gearbox_profile.hpp"
+#include "gearbox/sync_release.hpp"
 #include "io/gearbox_loader.hpp"
 #include "io/gearbox_writer.hpp"
 #include "io/recording.hpp"
@@ -176,6 +177,33 @@ TEST(ExtractionOnRecorder, BothBranchesGiveTheForceTheKnobRestsWithInGear) {
   // Within the linkage's friction band (3 N).
   EXPECT_NEAR(gear->push(gear->engaged_m), rest_n, 3.0);
   EXPECT_NEAR(gear->pull(gear->engaged_m), rest_n, 3.0);
+}
+
+// A ring that blocked in every dynamic repetition is rendered impulse-timed
+// (gearbox::SyncRelease) with the measured impulse; static engagements,
+// where only some repetitions hold at the blocker, keep the release of
+// their branch.
+TEST(ExtractionOnRecorder, DynamicShiftsGiveEveryGearAnImpulseTimedRingAndStaticShiftsDoNot) {
+  const auto extract_kind = [](const std::string& kind) {
+    std::vector<io::Recording> recordings;
+    for (const std::string& name : {kind, std::string("crossgate")}) {
+      recordings.push_back(
+          io::read_recording(source_dir() + "/data/recordings/c635-" + name + ".csv"));
+    }
+    return extract_profile(recordings, io::load_gearbox_profile("c635"));
+  };
+  const ExtractionResult dynamic = extract_kind("dynamic");
+  for (std::size_t g = 0; g < dynamic.gears.size(); ++g) {
+    SCOPED_TRACE("gear " + dynamic.gears[g].name);
+    ASSERT_TRUE(dynamic.gears[g].sync_impulse_n_s.has_value());
+    EXPECT_GT(dynamic.profile.gears[g].sync_impulse_n_s, 0.0);
+    EXPECT_DOUBLE_EQ(dynamic.profile.gears[g].sync_impulse_n_s, *dynamic.gears[g].sync_impulse_n_s);
+    EXPECT_TRUE(gearbox::BlockerLine::of(dynamic.profile.gears[g]).valid);
+  }
+  const ExtractionResult statics = extract_kind("static");
+  for (const gearbox::GearProfile& gear : statics.profile.gears) {
+    EXPECT_EQ(gear.sync_impulse_n_s, 0.0) << "gear " << gear.name;
+  }
 }
 
 // The shipped recordings extract to a complete profile with every gear

@@ -23,6 +23,7 @@
 #include "gearbox/curve.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "io/embedded_presets.hpp"
+#include "io/gearbox_writer.hpp"
 
 namespace gearshift::io {
 namespace {
@@ -333,6 +334,22 @@ TEST(GearboxLoader, MinimalProfileParsesWithEveryField) {
   EXPECT_EQ(profile.selection.reverse(-0.03), -40.0);
 }
 
+TEST(GearboxLoader, SyncImpulseIsOptionalAndRoundTrips) {
+  const GearboxProfile plain = parse(kMinimalProfile);
+  EXPECT_EQ(plain.gears[0].sync_impulse_n_s, 0.0);  // released where the branch drops
+  std::string text(kMinimalProfile);
+  text.replace(text.find("backlash_m = 0.0015"), std::string("backlash_m = 0.0015").size(),
+               "backlash_m = 0.0015\nsync_impulse_n_s = 9.5");
+  const GearboxProfile timed = parse(text);
+  const GearProfile* first = timed.find_gear("1");
+  ASSERT_NE(first, nullptr);
+  EXPECT_EQ(first->sync_impulse_n_s, 9.5);
+  EXPECT_EQ(timed.find_gear("R")->sync_impulse_n_s, 0.0);
+  const GearboxProfile again = parse(format_gearbox_profile(timed));
+  EXPECT_EQ(again.find_gear("1")->sync_impulse_n_s, 9.5);
+  EXPECT_EQ(again.find_gear("R")->sync_impulse_n_s, 0.0);
+}
+
 TEST(GearboxLoader, InterpolationAppliesToEveryCurve) {
   std::string text(kMinimalProfile);
   text.replace(text.find("name = \"minimal\""), 16,
@@ -396,6 +413,10 @@ TEST(GearboxLoader, RejectsBadInputWithOneLineNamingTheFileAndKey) {
       {"negative damping",
        {{"damping_n_s_per_m = 5", "damping_n_s_per_m = -5"}},
        "gears[0].damping_n_s_per_m",
+       "non-negative"},
+      {"negative sync impulse",
+       {{"backlash_m = 0.0015", "backlash_m = 0.0015\nsync_impulse_n_s = -2"}},
+       "gears[0].sync_impulse_n_s",
        "non-negative"},
       {"nan number",
        {{"backlash_m = 0.001\n", "backlash_m = nan\n"}},

@@ -87,6 +87,47 @@ TEST(GearboxRenderer, QuasiStaticPushFollowsThePushBranchAndTheReturnThePullBran
   EXPECT_EQ(renderer.state().gear, kNoGear);
 }
 
+TEST(GearboxRenderer, RingWithAnImpulseHoldsThePlateauUntilThePushHasGivenItThenLetsGo) {
+  gearbox::GearboxProfile profile = test::six_plus_reverse();
+  gearbox::GearProfile& gear = profile.gears[kGear1];
+  constexpr double kImpulseNs = 3.0;
+  gear.sync_impulse_n_s = kImpulseNs;
+  GearboxRenderer renderer(profile);
+  renderer.reset({kPlane12_m, 0.0});
+  // Push to 16.4 mm on the 60 N plateau in 1 ms ticks, then hold there.
+  double t_s = 0.0;
+  const auto tick = [&](double s_m) {
+    t_s += 0.001;
+    return renderer.render(KnobState{t_s, {kPlane12_m, s_m}, {}}).y;
+  };
+  for (double s_m = 0.0; s_m < 0.0164; s_m += kStep_m) {
+    tick(s_m);
+  }
+  const double impulse_on_arrival_n_s = renderer.last().sync_impulse_n_s;
+  int held_ticks = 0;
+  double force_n = tick(0.0164);
+  while (!renderer.last().sync_released && held_ticks < 1000) {
+    EXPECT_NEAR(force_n, -gear.push(0.0164), 1e-9);
+    force_n = tick(0.0164);
+    ++held_ticks;
+  }
+  // 60 N for (J - what the approach gave) / 60 N; from the next tick on the
+  // branch after the plateau (18 N at 18 mm) where the knob stands.
+  EXPECT_NEAR(held_ticks * 0.001, (kImpulseNs - impulse_on_arrival_n_s) / 60.0, 0.002);
+  EXPECT_NEAR(tick(0.0164), -gear.push(0.018), 1e-9);
+  // Without the impulse the same hold keeps 60 N.
+  gear.sync_impulse_n_s = 0.0;
+  GearboxRenderer position_timed(profile);
+  position_timed.reset({kPlane12_m, 0.0});
+  for (double s_m = 0.0; s_m < 0.0164; s_m += kStep_m) {
+    position_timed.render(KnobState{0.0, {kPlane12_m, s_m}, {}});
+  }
+  for (int k = 0; k < 200; ++k) {
+    EXPECT_NEAR(position_timed.render(KnobState{k * 0.001, {kPlane12_m, 0.0164}, {}}).y,
+                -gear.push(0.0164), 1e-9);
+  }
+}
+
 TEST(GearboxRenderer, ForceNeverStepsAlongAPushAndReturnIncludingTheReversalAndTheLaneEdge) {
   // F = -((1 - b) P + b Q) with |delta b| <= ds / Hb per step, so each step is
   // bounded by |dP| + |dQ| + (ds / Hb) |Q - P|. A hard branch switch (at the
