@@ -111,20 +111,26 @@ double mean_hysteresis(const gearbox::GearProfile& gear) {
 }
 
 void print_gears(const gearbox::GearboxProfile& profile) {
-  fmt::print("\n  {:<4} {:<6} {:>3} {:>9} {:>11} {:>10} {:>10} {:>10} {:>10} {:>9}\n", "gear",
-             "plane", "dir", "engaged", "sync", "sync peak", "2nd bump", "pull-out", "hysteresis",
-             "damping");
-  fmt::print("  {:<4} {:<6} {:>3} {:>9} {:>11} {:>10} {:>10} {:>10} {:>10} {:>9}\n", "", "", "",
-             "[mm]", "[mm]", "[N]", "[N]", "[N]", "[N]", "[N s/m]");
+  fmt::print("\n  {:<4} {:<6} {:>3} {:>9} {:>11} {:>10} {:>12} {:>10} {:>10} {:>10} {:>9}\n",
+             "gear", "plane", "dir", "engaged", "sync", "sync peak", "ring release", "2nd bump",
+             "pull-out", "hysteresis", "damping");
+  fmt::print("  {:<4} {:<6} {:>3} {:>9} {:>11} {:>10} {:>12} {:>10} {:>10} {:>10} {:>9}\n", "", "",
+             "", "[mm]", "[mm]", "[N]", "", "[N]", "[N]", "[N]", "[N s/m]");
   for (const gearbox::GearProfile& gear : profile.gears) {
     const double sync_peak = max_over(gear.push, gear.sync_start_m, gear.sync_end_m);
     const double bump = second_bump(gear);
     const double pull_out = min_over(gear.pull, gear.disengage_threshold_m, gear.engaged_m);
-    fmt::print("  {:<4} {:<6} {:>3} {:9.1f} {:>11} {:10.1f} {:10.1f} {:10.1f} {:10.1f} {:9.1f}\n",
-               gear.name, profile.planes[gear.plane].name, gear.direction > 0 ? "+" : "-",
-               gear.engaged_m * 1e3,
-               fmt::format("{:.0f}-{:.0f}", gear.sync_start_m * 1e3, gear.sync_end_m * 1e3),
-               sync_peak, bump, pull_out, mean_hysteresis(gear), gear.damping_n_s_per_m);
+    // The ring lets go after an impulse (gearbox::SyncRelease) or where the
+    // push branch drops.
+    const std::string release = gear.sync_impulse_n_s > 0.0
+                                    ? fmt::format("{:.2f} N s", gear.sync_impulse_n_s)
+                                    : std::string("position");
+    fmt::print(
+        "  {:<4} {:<6} {:>3} {:9.1f} {:>11} {:10.1f} {:>12} {:10.1f} {:10.1f} {:10.1f} {:9.1f}\n",
+        gear.name, profile.planes[gear.plane].name, gear.direction > 0 ? "+" : "-",
+        gear.engaged_m * 1e3,
+        fmt::format("{:.0f}-{:.0f}", gear.sync_start_m * 1e3, gear.sync_end_m * 1e3), sync_peak,
+        release, bump, pull_out, mean_hysteresis(gear), gear.damping_n_s_per_m);
   }
 }
 

@@ -184,6 +184,9 @@ TEST(Cli, GearboxShowDrawsThePatternAndEveryGear) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("neutral lane"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("sync peak"), std::string::npos) << r.out;
+  // The shipped profiles' rings let go where the push branch drops.
+  EXPECT_NE(r.out.find("ring release"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" position "), std::string::npos) << r.out;
   for (const char* gear : {"\n  1 ", "\n  6 ", "\n  R "}) {
     EXPECT_NE(r.out.find(gear), std::string::npos) << gear << r.out;
   }

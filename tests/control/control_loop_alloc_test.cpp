@@ -154,13 +154,12 @@ TEST(TickAllocation, EveryStabilityMethodAndEstimatorAllocatesNothing) {
   run_rig_without_allocating("thesis-akd", "firm", "mmbpa", "foaw-end:n=20");
 }
 
-TEST(TickAllocation, GearboxRenderingCycleAllocatesNothing) {
+void run_gearbox_rig_without_allocating(const gearbox::GearboxProfile& profile) {
   session::SimulationOptions options{};
   options.device = "thesis-akd";
   options.grip = "co-contracted";
   options.gearbox = "c635";
   const sim::LeverModel model = io::load_device_preset(options.device);
-  const gearbox::GearboxProfile profile = io::load_gearbox_profile(options.gearbox);
   session::SimulationRig rig(model, options, model.default_rate_hz, &profile);
   ASSERT_NE(rig.gearbox_renderer(), nullptr);
   ASSERT_EQ(rig.loop().enable(0.0), device::IoResult::Ok);
@@ -177,6 +176,21 @@ TEST(TickAllocation, GearboxRenderingCycleAllocatesNothing) {
   }
   EXPECT_EQ(allocations, 0);
   EXPECT_GT(rig.gearbox_renderer()->state().transitions, 10U);  // it really shifted
+}
+
+TEST(TickAllocation, GearboxRenderingCycleAllocatesNothing) {
+  run_gearbox_rig_without_allocating(io::load_gearbox_profile("c635"));
+}
+
+// The same with every gear's blocker ring released by impulse
+// (gearbox::SyncRelease): its blocker line is found on the tick a gear comes
+// under way.
+TEST(TickAllocation, ImpulseTimedSynchronizerAllocatesNothing) {
+  gearbox::GearboxProfile profile = io::load_gearbox_profile("c635");
+  for (gearbox::GearProfile& gear : profile.gears) {
+    gear.sync_impulse_n_s = 2.0;
+  }
+  run_gearbox_rig_without_allocating(profile);
 }
 
 TEST(TickAllocation, FaultPathAllocatesNothing) {
