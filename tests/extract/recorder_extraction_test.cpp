@@ -19,6 +19,7 @@
 #include "io/gearbox_writer.hpp"
 #include "io/recording.hpp"
 #include "session/recorder.hpp"
+#include "session/replay.hpp"
 
 namespace gearshift::extract {
 namespace {
@@ -204,6 +205,36 @@ TEST(ExtractionOnRecorder, DynamicShiftsGiveEveryGearAnImpulseTimedRingAndStatic
   for (const gearbox::GearProfile& gear : statics.profile.gears) {
     EXPECT_EQ(gear.sync_impulse_n_s, 0.0) << "gear " << gear.name;
   }
+}
+
+// Validated against its own dynamic recording, the profile whose ring lets
+// go by impulse halves the error of the same profile released by position,
+// and renders the recorded sync impulse.
+TEST(ExtractionOnRecorder, ImpulseTimedRingHalvesTheDynamicSelfValidationError) {
+  const session::RecordResult recorded = session::record(c635_dynamic_shifts_to_first(3));
+  const ExtractionResult result = extract_first_gear_only(recorded.recording);
+  gearbox::GearboxProfile by_position = result.profile;
+  for (gearbox::GearProfile& gear : by_position.gears) {
+    gear.sync_impulse_n_s = 0.0;
+  }
+  const auto first_gear = [](const session::Validation& v) {
+    const auto g = std::find_if(v.report.gears.begin(), v.report.gears.end(),
+                                [](const session::GearComparison& c) { return c.gear == "1"; });
+    EXPECT_NE(g, v.report.gears.end());
+    return *g;
+  };
+  const session::GearComparison timed =
+      first_gear(session::validate_profile(result.profile, recorded.recording));
+  const session::GearComparison positioned =
+      first_gear(session::validate_profile(by_position, recorded.recording));
+  // Measured: 7.1 % against 15.4 %.
+  EXPECT_LT(timed.error.rms_percent, 0.6 * positioned.error.rms_percent);
+  ASSERT_TRUE(timed.recorded.sync_impulse_n_s && timed.rendered.sync_impulse_n_s &&
+              positioned.rendered.sync_impulse_n_s);
+  const double recorded_n_s = *timed.recorded.sync_impulse_n_s;
+  // Measured: 1.1 % against 25 % off.
+  EXPECT_NEAR(*timed.rendered.sync_impulse_n_s, recorded_n_s, 0.03 * recorded_n_s);
+  EXPECT_GT(std::abs(*positioned.rendered.sync_impulse_n_s - recorded_n_s), 0.1 * recorded_n_s);
 }
 
 // The shipped recordings extract to a complete profile with every gear
