@@ -143,20 +143,22 @@ struct ForceError {
 // friction against a stiff grip) does not count; everything systematic does.
 inline constexpr double kTravelBinM = 0.0005;
 
-// What no rendering driven by the knob's position can reproduce: the
+// What no profile evaluated along the recorded path can reproduce: the
 // recorded force's variation while the knob stood still. A standstill is a
 // run of consecutive samples of one gear, at least kStandstillMinS long, in
-// which the recorded position (smoothed over +-kStandstillSmoothingS as the
-// replay's path, both axes)
-// stays inside a square of side kStandstillRangeM. Such a rendering gives
-// one force at one position, so over a run it follows at most the
-// least-squares line of force on s; the residual of that line, summed over
-// the runs and divided by ALL the gear's samples, is a lower bound for the
-// gear's RMS error (the recorded noise is removed as for the error). In a
-// static engagement it is the operator's force wandering while the linkage
-// sticks in Coulomb friction or the knob rests on the blocker ring.
-// Assumptions: 0.1 mm is about 3 x the position noise left after the
-// smoothing at 0.05 mm sensor noise, and 20 ms holds 10 samples at 500 Hz.
+// which the recorded position (both axes, smoothed over
+// +-kStandstillSmoothingS as the replay's path is) stays inside a square of
+// side kStandstillRangeM. A profile gives one force at one position, so over
+// a run it follows at most the least-squares line of force on s; the
+// residual of that line, summed over the runs and divided by ALL the gear's
+// samples, is a lower bound for the gear's RMS error (the recorded noise is
+// removed as for the error). The replay's grip is stiff, not rigid: on a
+// part as stiff as the grip (the blocker line) the knob gives way and the
+// error there can be about half (docs/validation.md). In a static
+// engagement it is the operator's force wandering while the linkage sticks
+// in Coulomb friction or the knob rests on the blocker ring. Assumptions:
+// 0.1 mm is about four times the noise left on the smoothed position at
+// 0.05 mm sensor noise (~0.02 mm), and 20 ms holds 10 samples at 500 Hz.
 inline constexpr double kStandstillRangeM = 0.0001;
 inline constexpr double kStandstillMinS = 0.020;
 inline constexpr double kStandstillSmoothingS = 0.010;
