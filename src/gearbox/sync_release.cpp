@@ -56,9 +56,8 @@ double SyncRelease::push_n(const GearProfile& gear, const BlockerLine& line, dou
                ? std::min(gear.push(s_m), gear.push(line.release_m))
                : gear.push(s_m);
   }
-  if (s_m < line.foot_m) {
-    return gear.push(s_m);
-  }
+  // The push loads the cone from the ring's contact on, before the blocker
+  // line (the pre-synchronization: the struts press the ring on the cone).
   const double force_n =
       s_m <= line.peak_m ? gear.push(s_m)
                          : gear.push(line.peak_m) + line.stiffness_n_per_m * (s_m - line.peak_m);

@@ -4,9 +4,10 @@
 // brings the speeds together in t = J / F, so a harder push releases sooner).
 //
 // A gear with sync_impulse_n_s > 0 renders its push branch through the ring:
-//   - blocking: from the foot of the blocker line on, the push branch climbs
-//     that line and goes on climbing beyond its peak (the ring is a wall until
-//     it indexes); the push force integrates into the impulse;
+//   - blocking: inside the sync window the push force integrates into the
+//     impulse (the pre-synchronization loads the cone from the ring's
+//     contact on); the push branch climbs the blocker line and goes on
+//     climbing beyond its peak (the ring is a wall until it indexes);
 //   - released: once the impulse reaches sync_impulse_n_s the ring indexes,
 //     and the push branch below the knot after the peak is that knot's value
 //     (the force drops where the knob stands, then follows the branch).

@@ -227,12 +227,12 @@ TEST(ExtractionOnRecorder, ImpulseTimedRingHalvesTheDynamicSelfValidationError) 
       first_gear(session::validate_profile(result.profile, recorded.recording));
   const session::GearComparison positioned =
       first_gear(session::validate_profile(by_position, recorded.recording));
-  // Measured: 7.1 % against 15.4 %.
+  // Measured: 6.3 % against 15.4 %.
   EXPECT_LT(timed.error.rms_percent, 0.6 * positioned.error.rms_percent);
   ASSERT_TRUE(timed.recorded.sync_impulse_n_s && timed.rendered.sync_impulse_n_s &&
               positioned.rendered.sync_impulse_n_s);
   const double recorded_n_s = *timed.recorded.sync_impulse_n_s;
-  // Measured: 1.1 % against 25 % off.
+  // Measured: 0.2 % against 25 % off.
   EXPECT_NEAR(*timed.rendered.sync_impulse_n_s, recorded_n_s, 0.03 * recorded_n_s);
   EXPECT_GT(std::abs(*positioned.rendered.sync_impulse_n_s - recorded_n_s), 0.1 * recorded_n_s);
 }

@@ -109,6 +109,21 @@ TEST(SyncRelease, ReturnBlendPushesLessOnTheRingAndBackBeforeTheRingItBlocksAgai
   EXPECT_NEAR(ring.push_n(gear, line, 0.0168, 1.0, kDt), 100.0, 1e-9);
 }
 
+TEST(SyncRelease, PushOnThePreSyncRampCountsFromTheStartOfTheWindow) {
+  const GearProfile gear = gear_with_ring(kImpulseNs);
+  const BlockerLine line = BlockerLine::of(gear);
+  SyncRelease ring;
+  // Before the window nothing counts; on the ramp below the blocker line's
+  // foot (15.5 mm: 16.25 N) the struts already load the cone.
+  ring.push_n(gear, line, 0.0145, 1.0, kDt);
+  EXPECT_EQ(ring.impulse_n_s(), 0.0);
+  for (int k = 0; k < 100; ++k) {
+    EXPECT_NEAR(ring.push_n(gear, line, 0.0155, 1.0, kDt), 16.25, 1e-9);
+  }
+  EXPECT_NEAR(ring.impulse_n_s(), 16.25 * 100 * kDt, 1e-9);
+  EXPECT_FALSE(ring.released());
+}
+
 TEST(SyncRelease, ForcedPastTheSyncWindowTheRingCountsAsIndexed) {
   const GearProfile gear = gear_with_ring(kImpulseNs);
   const BlockerLine line = BlockerLine::of(gear);
