@@ -25,6 +25,7 @@
 #include <unistd.h>
 
 #include "core/input_error.hpp"
+#include "gearbox/branch_play.hpp"
 #include "gearbox/curve.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "io/embedded_presets.hpp"
@@ -214,8 +215,7 @@ std::vector<AxisSample> project(const std::vector<LogRow>& rows, double first_s,
 // `lane_m`) the gear is not being moved, and re-entering starts at the push
 // branch.
 void assign_branches(std::vector<AxisSample>& samples, double lane_m, double hysteresis_m) {
-  int travel = +1;
-  double extremum = 0.0;
+  gearbox::BranchPlay play{};
   bool in_gate = false;
   for (AxisSample& sample : samples) {
     const double s = sample.position_m;
@@ -226,27 +226,9 @@ void assign_branches(std::vector<AxisSample>& samples, double lane_m, double hys
     }
     if (!in_gate) {
       in_gate = true;
-      travel = +1;
-      extremum = s;
+      play = gearbox::BranchPlay{+1, s};
     }
-    if (travel > 0) {
-      if (s > extremum) {
-        extremum = s;
-      } else if (s < extremum - hysteresis_m) {
-        travel = -1;
-        extremum = s;
-      }
-    } else {
-      if (s < extremum) {
-        extremum = s;
-      } else if (s > extremum + hysteresis_m) {
-        travel = +1;
-        extremum = s;
-      }
-    }
-    const double band = std::max(hysteresis_m, 1e-12);
-    sample.return_blend = travel > 0 ? std::clamp((extremum - s) / band, 0.0, 1.0)
-                                     : std::clamp(1.0 - (s - extremum) / band, 0.0, 1.0);
+    sample.return_blend = play.update(s, hysteresis_m);
   }
 }
 
