@@ -32,7 +32,9 @@ BlockerLine BlockerLine::of(const GearProfile& gear) noexcept {
   line.valid = true;
   line.foot_m = x[first - 1];
   line.peak_m = x[last];
+  line.peak_n = y[last];
   line.release_m = x[last + 1];
+  line.release_n = y[last + 1];
   line.stiffness_n_per_m = (y[first] - y[first - 1]) / (x[first] - x[first - 1]);
   return line;
 }
@@ -52,15 +54,14 @@ double SyncRelease::push_n(const GearProfile& gear, const BlockerLine& line, dou
   if (released_) {
     // Indexed: the force drops where the knob stands (never rises), then
     // follows the branch beyond the knot after the peak.
-    return s_m >= line.foot_m && s_m < line.release_m
-               ? std::min(gear.push(s_m), gear.push(line.release_m))
-               : gear.push(s_m);
+    return s_m >= line.foot_m && s_m < line.release_m ? std::min(gear.push(s_m), line.release_n)
+                                                      : gear.push(s_m);
   }
   // The push loads the cone from the ring's contact on, before the blocker
   // line (the pre-synchronization: the struts press the ring on the cone).
-  const double force_n =
-      s_m <= line.peak_m ? gear.push(s_m)
-                         : gear.push(line.peak_m) + line.stiffness_n_per_m * (s_m - line.peak_m);
+  const double force_n = s_m <= line.peak_m
+                             ? gear.push(s_m)
+                             : line.peak_n + line.stiffness_n_per_m * (s_m - line.peak_m);
   impulse_n_s_ += std::max(0.0, push_weight * force_n) * std::max(0.0, dt_s);
   if (impulse_n_s_ >= gear.sync_impulse_n_s) {
     released_ = true;

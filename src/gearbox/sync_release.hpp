@@ -30,7 +30,9 @@ struct BlockerLine {
   bool valid{false};
   double foot_m{0.0};
   double peak_m{0.0};
+  double peak_n{0.0};  // the push branch's force at peak_m (a knot's value)
   double release_m{0.0};
+  double release_n{0.0};          // ... and at release_m
   double stiffness_n_per_m{0.0};  // slope of the line (> 0)
 
   static BlockerLine of(const GearProfile& gear) noexcept;

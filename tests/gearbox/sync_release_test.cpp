@@ -29,7 +29,9 @@ TEST(BlockerLine, IsTheRiseToTheLargestPushForceInsideTheSyncWindow) {
   ASSERT_TRUE(line.valid);
   EXPECT_DOUBLE_EQ(line.foot_m, 0.016);
   EXPECT_DOUBLE_EQ(line.peak_m, 0.0166);
+  EXPECT_DOUBLE_EQ(line.peak_n, 80.0);
   EXPECT_DOUBLE_EQ(line.release_m, 0.0169);
+  EXPECT_DOUBLE_EQ(line.release_n, 35.0);
   EXPECT_NEAR(line.stiffness_n_per_m, 1.0e5, 1e-6);
 }
 
