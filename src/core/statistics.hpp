@@ -73,6 +73,37 @@ inline double noise_standard_deviation(const std::vector<double>& y) {
   return 1.4826 * median(std::move(second)) / std::sqrt(6.0);
 }
 
+// Centred sums of squares and of the cross product of paired values over
+// [begin, end): sxx = sum (x - mean x)^2, syy likewise, sxy = sum (x - mean
+// x)(y - mean y). All 0 for an empty range.
+struct CentredSums {
+  double sxx{0.0};
+  double syy{0.0};
+  double sxy{0.0};
+};
+inline CentredSums centred_sums(const std::vector<double>& x, const std::vector<double>& y,
+                                std::size_t begin, std::size_t end) {
+  CentredSums sums;
+  if (end <= begin) {
+    return sums;
+  }
+  double mx = 0.0;
+  double my = 0.0;
+  for (std::size_t i = begin; i < end; ++i) {
+    mx += x[i];
+    my += y[i];
+  }
+  const auto n = static_cast<double>(end - begin);
+  mx /= n;
+  my /= n;
+  for (std::size_t i = begin; i < end; ++i) {
+    sums.sxx += (x[i] - mx) * (x[i] - mx);
+    sums.syy += (y[i] - my) * (y[i] - my);
+    sums.sxy += (x[i] - mx) * (y[i] - my);
+  }
+  return sums;
+}
+
 // Slope of the straight line y = a + b x through points whose x and y both
 // carry independent noise (Deming regression): minimises the squared
 // residuals in y plus variance_ratio times those in x, where variance_ratio =
@@ -85,16 +116,7 @@ inline double deming_slope(const std::vector<double>& x, const std::vector<doubl
   if (x.size() < 2 || x.size() != y.size()) {
     return std::numeric_limits<double>::quiet_NaN();
   }
-  const double mx = mean(x);
-  const double my = mean(y);
-  double sxx = 0.0;
-  double syy = 0.0;
-  double sxy = 0.0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    sxx += (x[i] - mx) * (x[i] - mx);
-    syy += (y[i] - my) * (y[i] - my);
-    sxy += (x[i] - mx) * (y[i] - my);
-  }
+  const auto [sxx, syy, sxy] = centred_sums(x, y, 0, x.size());
   if (sxy == 0.0) {
     return std::numeric_limits<double>::quiet_NaN();
   }

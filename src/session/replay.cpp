@@ -316,26 +316,9 @@ struct TravelSum {
 // [begin, end): all of f's variation when s does not move.
 double line_residual_sq(const std::vector<double>& s, const std::vector<double>& f,
                         std::size_t begin, std::size_t end) {
-  const auto n = static_cast<double>(end - begin);
-  double s_mean = 0.0;
-  double f_mean = 0.0;
-  for (std::size_t i = begin; i < end; ++i) {
-    s_mean += s[i];
-    f_mean += f[i];
-  }
-  s_mean /= n;
-  f_mean /= n;
-  double ss = 0.0;
-  double sf = 0.0;
-  double ff = 0.0;
-  for (std::size_t i = begin; i < end; ++i) {
-    const double ds = s[i] - s_mean;
-    const double df = f[i] - f_mean;
-    ss += ds * ds;
-    sf += ds * df;
-    ff += df * df;
-  }
+  const auto [ss, ff, sf] = centred_sums(s, f, begin, end);
   // Below a nanometre of spread the slope is not determined.
+  const auto n = static_cast<double>(end - begin);
   return ss > n * 1e-18 ? std::max(0.0, ff - sf * sf / ss) : ff;
 }
 

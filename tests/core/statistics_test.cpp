@@ -68,6 +68,19 @@ TEST(Statistics, DemingSlopeWithExactXIsLeastSquares) {
   EXPECT_NEAR(deming_slope(x, y, std::numeric_limits<double>::infinity()), sxy / sxx, 1e-12);
 }
 
+TEST(Statistics, CentredSumsCoverOnlyTheirRange) {
+  // The outer 9s lie outside [1, 4): means 2 and 13/3 over the rest.
+  const std::vector<double> x{9.0, 1.0, 2.0, 3.0, 9.0};
+  const std::vector<double> y{9.0, 2.0, 4.0, 7.0, 9.0};
+  const CentredSums sums = centred_sums(x, y, 1, 4);
+  EXPECT_NEAR(sums.sxx, 2.0, 1e-12);
+  EXPECT_NEAR(sums.syy, 114.0 / 9.0, 1e-12);
+  EXPECT_NEAR(sums.sxy, 5.0, 1e-12);
+  const CentredSums empty = centred_sums(x, y, 2, 2);
+  EXPECT_EQ(empty.sxx, 0.0);
+  EXPECT_EQ(empty.sxy, 0.0);
+}
+
 TEST(Statistics, DemingSlopeOfUncorrelatedPointsIsNotANumber) {
   EXPECT_TRUE(std::isnan(deming_slope({1.0}, {2.0}, 1.0)));
   EXPECT_TRUE(std::isnan(deming_slope({0.0, 1.0, 0.0, 1.0}, {0.0, 0.0, 1.0, 1.0}, 1.0)));
