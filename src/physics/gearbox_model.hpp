@@ -7,9 +7,10 @@
 // {x: selection, y: engagement}. Forces of the mechanism (DOMAIN.md 3,
 // reference/gearshift.md 1.2-1.4 and 2.3):
 //   engagement axis, per gear along s = direction * y (>= 0 toward the gear):
-//     neutral detent | linkage Coulomb friction with presliding compliance
-//     (the push/return hysteresis: cable hysteresis) and light damping | strut (pre-sync) ramp |
-//     blocker ring: a stiff contact that holds the sleeve while the cone friction brings the speed
+//     neutral detent | linkage Coulomb friction, rigid or with optional
+//     presliding compliance (the push/return hysteresis: cable hysteresis),
+//     and light damping | strut (pre-sync) ramp | blocker ring: a stiff
+//     contact that holds the sleeve while the cone friction brings the speed
 //     difference to zero, then indexes away | free fly | dog-teeth chamfers
 //     (second bump, random tooth alignment per engagement) | in-gear detent
 //     pulling in | elastic end stop;
