@@ -25,6 +25,7 @@
 #include "core/statistics.hpp"
 #include "io/fault_dump.hpp"
 #include "io/recording.hpp"
+#include "source_tree.hpp"
 
 namespace {
 
@@ -34,11 +35,7 @@ using gearshift::testing_support::CliResult;
 
 std::string slurp(const fs::path& path) { return gearshift::testing_support::read_text(path); }
 
-// The source tree (data/), as ctest gives it.
-std::string source_dir() {
-  const char* dir = std::getenv("GEARSHIFT_SOURCE_DIR");
-  return dir != nullptr ? dir : ".";
-}
+using gearshift::testing_support::source_dir;
 
 fs::path scratch_path(const char* test_name) {
   return fs::path(::testing::TempDir()) /

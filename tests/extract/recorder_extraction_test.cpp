@@ -20,6 +20,7 @@
 #include "io/recording.hpp"
 #include "session/recorder.hpp"
 #include "session/replay.hpp"
+#include "source_tree.hpp"
 
 namespace gearshift::extract {
 namespace {
@@ -31,10 +32,7 @@ constexpr double kGateToleranceM = 0.0005;
 constexpr double kEngagedToleranceM = 0.001;
 constexpr double kSyncRelativeTolerance = 0.03;
 
-std::string source_dir() {
-  const char* dir = std::getenv("GEARSHIFT_SOURCE_DIR");
-  return dir != nullptr ? dir : ".";
-}
+using testing_support::source_dir;
 
 // The maneuvers of the shipped recordings (data/recordings/*-{static,dynamic,crossgate}.csv).
 std::vector<session::RecordResult> record_box(const std::string& box) {
