@@ -64,10 +64,11 @@ void print_report(const session::Validation& v, const ValidateArgs& args) {
         "\ngear {}: {} engagement{}, peak {:.1f} N, RMS {:.2f} N = {:.2f} % of peak, "
         "along the travel {:.2f} N = {:.2f} %\n"
         "    the recorded force changed at a standstill by {:.2f} N = {:.2f} % (a profile along "
-        "the recorded path cannot follow that part)\n",
+        "the recorded path cannot follow that part)\n"
+        "    across the gate (selection axis, not in the figure above): RMS {:.2f} N = {:.2f} %\n",
         g.gear, g.engagements, g.engagements == 1 ? "" : "s", g.peak_force_n, g.error.rms_n,
         g.error.rms_percent, g.travel_error.rms_n, g.travel_error.rms_percent, g.standstill.rms_n,
-        g.standstill.rms_percent);
+        g.standstill.rms_percent, g.across_gate.rms_n, g.across_gate.rms_percent);
     fmt::print("    {:<18} {:<6} {:>8} {:>9} {:>9} {:>11} {:>9}\n", "phase", "stroke", "samples",
                "RMS [N]", "[% peak]", "travel [N]", "[% peak]");
     for (const session::PhaseComparison& p : g.phases) {

@@ -421,6 +421,7 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
     GearComparison gear;
     gear.gear = profile.gears[g].name;
     ErrorSum all;
+    ErrorSum across;
     std::array<std::array<ErrorSum, 2>, kPhaseCount> phases{};
     std::array<std::array<TravelSum, 2>, kPhaseCount> travel{};
     for (std::size_t k = 0; k < n; ++k) {
@@ -430,6 +431,7 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
       }
       const double error = rendered.force_engagement_n[k] - recorded.force_engagement_n[k];
       all.add(error);
+      across.add(rendered.force_selection_n[k] - recorded.force_selection_n[k]);
       const std::size_t stroke = label.stroke == Stroke::Push ? 0 : 1;
       phases[static_cast<std::size_t>(label.phase)][stroke].add(error);
       travel[static_cast<std::size_t>(label.phase)][stroke].add(label.s_m, error);
@@ -442,6 +444,7 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
       gear.engagements += e.gear == g ? 1 : 0;
     }
     gear.error = all.finish(noise_y, gear.peak_force_n);
+    gear.across_gate = across.finish(report.force_noise_n[0], gear.peak_force_n);
     TravelSum::Totals whole_travel;
     for (std::size_t stroke = 0; stroke < 2; ++stroke) {
       for (std::size_t p = 0; p < kPhaseCount; ++p) {
@@ -567,6 +570,7 @@ nlohmann::json to_json(const ValidationReport& r) {
          {"rms_percent", g.error.rms_percent},
          {"travel", error_json(g.travel_error)},
          {"standstill", error_json(g.standstill)},
+         {"across_gate", error_json(g.across_gate)},
          {"phases", phases},
          {"metrics", {{"recorded", to_json(g.recorded)}, {"rendered", to_json(g.rendered)}}}});
   }

@@ -176,9 +176,12 @@ struct GearComparison {
   // Largest |force along s| of the gear's samples, recorded force smoothed
   // over +-kPeakSmoothingS so that the noise does not inflate it.
   double peak_force_n{0.0};
-  ForceError error;                     // all samples of the gear, along engagement
-  ForceError travel_error;              // along the gear's travel (kTravelBinM)
-  ForceError standstill;                // lower bound of `error` (kStandstillRangeM)
+  ForceError error;         // all samples of the gear, along engagement
+  ForceError travel_error;  // along the gear's travel (kTravelBinM)
+  ForceError standstill;    // lower bound of `error` (kStandstillRangeM)
+  // The same samples across the gate (selection axis), as % of the gear's
+  // peak along s; not part of `error`, which is the gear's profile along s.
+  ForceError across_gate;
   std::vector<PhaseComparison> phases;  // phases with samples, push then pull
   GearMetrics recorded;
   GearMetrics rendered;

@@ -603,6 +603,29 @@ TEST(Validation, StandstillFigureBoundsTheErrorOfEveryRenderingThatFollowsThePos
   }
 }
 
+// The gear's samples compared across the gate: a rendering that differs
+// only in its selection force shows there and nowhere in the gear's figure.
+TEST(Validation, AcrossTheGateErrorIsTheSelectionForceOfTheGearsSamplesOnly) {
+  const GearboxProfile profile = io::load_gearbox_profile("c635");
+  const io::Recording recorded = synthetic_recording(+1, 2);
+  io::Recording rendered = recorded;
+  constexpr double kOffsetN = 4.0;
+  for (std::size_t k = 0; k < rendered.size(); ++k) {
+    rendered.force_selection_n[k] += kOffsetN;
+  }
+  const ValidationReport report = compare_recordings(profile, recorded, rendered);
+  ASSERT_EQ(report.gears.size(), 1U);
+  const GearComparison& gear = report.gears[0];
+  EXPECT_LT(gear.error.raw_rms_n, 1e-9);
+  EXPECT_EQ(gear.across_gate.samples, gear.error.samples);
+  EXPECT_NEAR(gear.across_gate.raw_rms_n, kOffsetN, 1e-9);
+  EXPECT_NEAR(gear.across_gate.rms_percent, 100.0 * gear.across_gate.rms_n / gear.peak_force_n,
+              1e-9);
+  ASSERT_TRUE(report.worst_rms_percent.has_value());
+  EXPECT_LT(*report.worst_rms_percent, 1e-6);
+  EXPECT_TRUE(to_json(report)["gears"][0].contains("across_gate"));
+}
+
 TEST(ShiftQuality, EngagementTowardMinusEngagementIsTheOtherGearOfThePlane) {
   const GearboxProfile profile = io::load_gearbox_profile("c635");
   const ShiftQuality q = compute_shift_quality(synthetic_recording(-1, 1), profile);
