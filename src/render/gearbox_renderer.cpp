@@ -234,25 +234,23 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
   double wall_n = 0.0;
   double funnel_y_n = 0.0;  // the funnel wall's component along the gate
 
+  // Where the gate's walls leave the selector free: the whole lane, the
+  // funnel's width in a gate, the backlash in gear (walls a knob beyond it
+  // presses are the virtual wall's compliance, not selector travel).
+  double free_half_width_m = -1.0;  // < 0: no gate
   switch (state.selection) {
     case SelectionState::FreeInLane:
-    case SelectionState::Crossgate: {
-      // Bias toward the rest plane and the crossgate detents; past the reverse
-      // boundary the crossing into R (bias plus the inhibitor bump).
-      const bool toward_reverse =
-          !selection.reverse.empty() &&
-          (x_m - selection.reverse_boundary_m) * static_cast<double>(selection.reverse_side) > 0.0;
-      profile_n = -(toward_reverse ? selection.reverse(x_m) : selection.crossgate(x_m));
+    case SelectionState::Crossgate:
       break;
-    }
     case SelectionState::InGate: {
-      // In a gate the gate walls guide; the lane's crossgate bias is not felt.
       // The gate funnels from the lane's window to the gear's backlash (no
       // step in the walls when the gear engages, docs "Gate funnel").
       const GearProfile& gear = profile_.gears[static_cast<std::size_t>(state.gear)];
+      const gearbox::GateFreePlay free_play =
+          gearbox::gate_free_play(grid, gear, state.gear_position_m);
+      free_half_width_m = free_play.half_width_m;
       const Vec2 funnel_n =
-          funnel_walls_n(knob, plane_m, static_cast<double>(gear.direction),
-                         gearbox::gate_free_play(grid, gear, state.gear_position_m),
+          funnel_walls_n(knob, plane_m, static_cast<double>(gear.direction), free_play,
                          grid.wall_stiffness_n_per_m, grid.wall_damping_n_s_per_m, deepest_m);
       wall_n = funnel_n.x;
       funnel_y_n = funnel_n.y;
@@ -261,15 +259,33 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
     case SelectionState::Locked: {
       // Engaged: only the gear's backlash is free (defensive fallback to the
       // gate width if the machine ever reports Locked without a gear).
-      const double half_width_m =
+      free_half_width_m =
           state.engaged_gear != kNoGear
               ? profile_.gears[static_cast<std::size_t>(state.engaged_gear)].backlash_m
               : grid.gate_half_width_m;
-      wall_n = two_sided_walls_n(x_m, vx_m_s, plane_m, half_width_m, grid.wall_stiffness_n_per_m,
-                                 grid.wall_damping_n_s_per_m, deepest_m);
+      wall_n =
+          two_sided_walls_n(x_m, vx_m_s, plane_m, free_half_width_m, grid.wall_stiffness_n_per_m,
+                            grid.wall_damping_n_s_per_m, deepest_m);
       break;
     }
   }
+  // The selection springs (bias toward the rest plane, crossgate detents;
+  // past the reverse boundary the crossing into R with the inhibitor) act on
+  // the selector in every state: in a gate and in gear the knob leans on the
+  // gate's wall with them, as the selector finger does on its rail's slot
+  // (the recorder's physics, docs/gearbox-rendering.md "Selection springs in
+  // the gates"). They see the selector where the walls stop it, so the force
+  // is continuous where a gate's window starts and does not grow with a
+  // wall's penetration.
+  const double selector_m =
+      free_half_width_m < 0.0
+          ? x_m
+          : plane_m + std::clamp(x_m - plane_m, -free_half_width_m, free_half_width_m);
+  const bool toward_reverse =
+      !selection.reverse.empty() &&
+      (selector_m - selection.reverse_boundary_m) * static_cast<double>(selection.reverse_side) >
+          0.0;
+  profile_n = -(toward_reverse ? selection.reverse(selector_m) : selection.crossgate(selector_m));
 
   // Outer lateral stops, in every state (inside a gate the gate walls are
   // reached first, so they only matter in the lane).

@@ -184,10 +184,9 @@ class SessionHook final : public control::CycleHook {
 };
 
 // The operator's expectation of the gearbox: the same force structure run on
-// the planned path. One correction for reality: while the plan has already
-// entered a gate but the knob still lags in the neutral lane (on a detent
-// crest, say), the operator keeps countering the crossgate spring it feels,
-// instead of letting the knob slide sideways into the lane wall.
+// the planned path. (The selection springs act in the gates as in the lane,
+// so a plan that has entered a gate while the knob still lags in the lane
+// expects the bias the hand feels.)
 //
 // An operator that paces itself to the knob (sim::Pacing, --wait-for-knob)
 // goes by the lever instead: its internal model is indexed by where the knob
@@ -199,39 +198,23 @@ class SessionHook final : public control::CycleHook {
 // countering them would push through them). Indexed by the plan, the
 // expectation is wrong whenever the knob lags, and a light grip cannot
 // correct it through its impedance (a fingertip's 100 N/m gives 1 N per 10 mm
-// of lag): a knob still engaged while the plan is back in the lane gets the
-// lane's crossgate bias pushed sideways into its backlash wall and too little
-// pull through the in-gear detent; a knob stalled before the second bump
+// of lag): a knob still engaged while the plan is back in the lane gets too
+// little pull through the in-gear detent; a knob stalled before the second bump
 // while the plan is already in the pull-in region gets pulled back from it.
 class GearboxExpectation final : public sim::ForceExpectation {
  public:
   GearboxExpectation(const gearbox::GearboxProfile& profile, bool follows_the_knob) noexcept
-      : profile_(profile), renderer_(profile), follows_the_knob_(follows_the_knob) {}
+      : renderer_(profile), follows_the_knob_(follows_the_knob) {}
   Vec2 expected_device_force_n(const sim::HandTarget& planned, double time_s,
                                const sim::KnobKinematics& measured) noexcept override {
     if (follows_the_knob_) {
       const Vec2 force_n = renderer_.render({time_s, measured.position_m, planned.velocity_m_s});
       return force_n - renderer_.last().wall_force_n;
     }
-    Vec2 force_n = renderer_.render({time_s, planned.position_m, planned.velocity_m_s});
-    const double lane_m = profile_.grid.neutral_lane_half_width_m;
-    if (std::abs(planned.position_m.y) >= lane_m && std::abs(measured.position_m.y) < lane_m) {
-      force_n.x -= selection_profile_force_n(planned.position_m.x);
-    }
-    return force_n;
+    return renderer_.render({time_s, planned.position_m, planned.velocity_m_s});
   }
 
  private:
-  // Operator force of the lane's selection profiles at x (the device renders
-  // its opposite), as the renderer picks them.
-  double selection_profile_force_n(double x_m) const noexcept {
-    const gearbox::SelectionProfiles& s = profile_.selection;
-    const bool beyond = !s.reverse.empty() &&
-                        (x_m - s.reverse_boundary_m) * static_cast<double>(s.reverse_side) > 0.0;
-    return beyond ? s.reverse(x_m) : s.crossgate(x_m);
-  }
-
-  const gearbox::GearboxProfile& profile_;
   render::GearboxRenderer renderer_;
   bool follows_the_knob_;
 };

@@ -401,8 +401,12 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options)
   constexpr std::size_t kBins = 64;  // +-64 mm
   struct Bin {
     double n{0.0};
+    double s{0.0};
     double v{0.0};
     double f{0.0};
+    double ss{0.0};
+    double sv{0.0};
+    double sf{0.0};
     double vv{0.0};
     double vf{0.0};
     double ff{0.0};
@@ -413,9 +417,13 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options)
   // span about 0.3-0.6 m/s peak).
   for (const double speed_m_s : {0.3, 0.45, 0.6}) {
     SimulationOptions o = options;
+    // The plain damping along the gate: no method on the engagement axis.
+    // Across the gates the walls keep TDPA: the selection bias leans the
+    // knob on them, and a plain sampled wall under a preload bounces (a
+    // ball on a floor) and shakes the shift that is being measured.
     o.stability = "none";
-    o.selection_stability.clear();
-    o.engagement_stability.clear();
+    o.selection_stability = "tdpa";
+    o.engagement_stability = "none";
     o.log_path.clear();
     sim::PlannerSettings planner{};
     planner.peak_speed_m_s = speed_m_s;
@@ -427,9 +435,13 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options)
     for (std::uint64_t n = 0; n < cycles; ++n) {
       rig.loop().tick(static_cast<double>(n) * rig.period_s());
       const int gear = rig.gearbox_renderer()->state().gear;
+      // A knob on a gate's wall gets the slanted funnel's reaction along the
+      // gate (more of it on a faster pass, which lags further sideways, and
+      // the selection bias presses it there): not the profile's damping.
+      const bool on_gate_wall = rig.gearbox_renderer()->state().gate_wall_contact;
       while (rig.telemetry().try_pop(sample)) {
         const double v = sample.knob_velocity_m_s.y;
-        if (gear < 0 || static_cast<std::size_t>(gear) >= gears ||
+        if (gear < 0 || static_cast<std::size_t>(gear) >= gears || on_gate_wall ||
             (sample.flags & control::kFlagSensorValid) == 0 || std::abs(v) < 0.01) {
           continue;
         }
@@ -442,9 +454,14 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options)
         const double f = -sample.sensor_force_n.y;
         Bin& bin =
             bins[static_cast<std::size_t>(gear)][v > 0.0 ? 1 : 0][static_cast<std::size_t>(index)];
+        const double y = sample.knob_position_m.y;
         bin.n += 1.0;
+        bin.s += y;
         bin.v += v;
         bin.f += f;
+        bin.ss += y * y;
+        bin.sv += y * v;
+        bin.sf += y * f;
         bin.vv += v * v;
         bin.vf += v * f;
         bin.ff += f * f;
@@ -455,19 +472,33 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options)
   }
   std::vector<GearDamping> out;
   for (std::size_t g = 0; g < gears; ++g) {
-    // Least squares with one intercept per bin: dF = -B dv about each bin's
-    // mean (thesis table 5.5: the fit of delta-force against delta-velocity).
+    // Least squares with one line in position per bin: dF = -B dv about
+    // each bin's force-position line (thesis table 5.5: the fit of
+    // delta-force against delta-velocity). The line takes out the profile's
+    // slope inside a bin (a synchronizer ramp rises ~200 N over 2 mm), which
+    // would otherwise count as force "explained" by whichever pass was
+    // faster there. v and F are each taken as residuals of their
+    // regression on s within the bin (Frisch-Waugh), then pooled.
     double sxx = 0.0;
     double sxy = 0.0;
     double syy = 0.0;
     for (const auto& direction : bins[g]) {
       for (const Bin& bin : direction) {
-        if (bin.n < 2.0) {
+        if (bin.n < 3.0) {
           continue;
         }
-        sxx += bin.vv - bin.v * bin.v / bin.n;
-        sxy += bin.vf - bin.v * bin.f / bin.n;
-        syy += bin.ff - bin.f * bin.f / bin.n;
+        const double css = bin.ss - bin.s * bin.s / bin.n;
+        const double csv = bin.sv - bin.s * bin.v / bin.n;
+        const double csf = bin.sf - bin.s * bin.f / bin.n;
+        const double cvv = bin.vv - bin.v * bin.v / bin.n;
+        const double cvf = bin.vf - bin.v * bin.f / bin.n;
+        const double cff = bin.ff - bin.f * bin.f / bin.n;
+        // A bin whose samples all sit at one position has no line: only
+        // its mean is taken out.
+        const double k = css > 1e-12 * bin.n ? 1.0 / css : 0.0;
+        sxx += cvv - csv * csv * k;
+        sxy += cvf - csv * csf * k;
+        syy += cff - csf * csf * k;
       }
     }
     const double slope = sxx > 0.0 ? sxy / sxx : 0.0;

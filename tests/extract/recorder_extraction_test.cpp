@@ -235,6 +235,36 @@ TEST(ExtractionOnRecorder, ImpulseTimedRingHalvesTheDynamicSelfValidationError) 
   EXPECT_GT(std::abs(*positioned.rendered.sync_impulse_n_s - recorded_n_s), 0.1 * recorded_n_s);
 }
 
+// The recorded hand holds the selection bias spring in the 1-2 gate: the
+// spring sits on the selector, so it acts in the gate and in gear as well,
+// and the rendered gate must push back with it. Before, the springs were
+// rendered in the lane only, and the replay pushed the knob aside into its
+// grip with the whole spring force: 27 N RMS across the gate.
+TEST(ExtractionOnRecorder, RenderedGateHoldsTheSelectionSpringTheRecordedHandHeld) {
+  const session::RecordResult recorded = session::record(c635_dynamic_shifts_to_first(2));
+  const io::Recording& rec = recorded.recording;
+  double lateral_sum_n = 0.0;
+  int in_gate = 0;
+  for (std::size_t k = 0; k < rec.size(); ++k) {
+    if (rec.engagement_m[k] > 0.010) {
+      lateral_sum_n += std::abs(rec.force_selection_n[k]);
+      ++in_gate;
+    }
+  }
+  ASSERT_GT(in_gate, 100);
+  const double recorded_lateral_n = lateral_sum_n / in_gate;
+  // The bias at the 1-2 plane: 10 N preload + 1 N/mm over 19 mm.
+  EXPECT_GT(recorded_lateral_n, 20.0);
+  const session::Validation v =
+      session::validate_profile(extract_first_gear_only(rec).profile, rec);
+  const auto gear = std::find_if(v.report.gears.begin(), v.report.gears.end(),
+                                 [](const session::GearComparison& c) { return c.gear == "1"; });
+  ASSERT_NE(gear, v.report.gears.end());
+  // Measured: 1.2 N against 30 N held.
+  EXPECT_LT(gear->across_gate.rms_n, 0.1 * recorded_lateral_n);
+  EXPECT_LT(v.replay.rms_tracking_error_m, 0.1e-3);
+}
+
 // The shipped recordings extract to a complete profile with every gear
 // measured and synchronization found in the dynamic file only.
 TEST(ExtractionOnRecorder, ShippedRecordingsGiveAProfileWithEveryGearMeasured) {

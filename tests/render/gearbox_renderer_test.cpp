@@ -232,40 +232,71 @@ TEST(GearboxRenderer, LaneWallInACrossgatePositionRestoresWithGrowingDepth) {
   }
 }
 
-TEST(GearboxRenderer, GateWallsHoldSelectionInsideAGateWithoutCrossgateForce) {
+TEST(GearboxRenderer, GateWallsHoldSelectionInsideAGateAndTheSelectionSpringsLeanOnThem) {
   const gearbox::GearboxProfile profile = test::six_plus_reverse();
   const double y_m = 0.020;  // gear 1, between sync and engagement
   // The gate's free play at this depth of the funnel.
   const double w_m = gearbox::gate_free_play(profile.grid, profile.gears[kGear1], y_m).half_width_m;
   ASSERT_LT(w_m, profile.grid.gate_half_width_m);
   const double k = profile.grid.wall_stiffness_n_per_m;
+  const gearbox::Curve& crossgate = profile.selection.crossgate;
   GearboxRenderer renderer(profile);
   renderer.reset({kPlane12_m, y_m});
   ASSERT_EQ(renderer.state().selection, SelectionState::InGate);
 
-  EXPECT_NEAR(render_at(renderer, {kPlane12_m + w_m + 0.001, y_m}).x, -k * 0.001, 1e-9);
-  EXPECT_EQ(renderer.state().selection, SelectionState::InGate);
-  EXPECT_NEAR(render_at(renderer, {kPlane12_m - w_m - 0.001, y_m}).x, k * 0.001, 1e-9);
-  // Inside the gate's free play: no wall, and no crossgate bias (which is not
-  // zero at this selection).
+  // Beyond the free play the wall pushes back, and the springs act where the
+  // wall stops the selector: at the wall's surface, however deep the knob is.
+  for (const double side : {+1.0, -1.0}) {
+    for (const double depth_m : {0.0005, 0.001}) {
+      const Vec2 force_n = render_at(renderer, {kPlane12_m + side * (w_m + depth_m), y_m});
+      EXPECT_EQ(renderer.state().selection, SelectionState::InGate);
+      EXPECT_NEAR(renderer.last().wall_force_n.x, -side * k * depth_m, 1e-9);
+      EXPECT_NEAR(renderer.last().profile_force_n.x, -crossgate(kPlane12_m + side * w_m), 1e-9);
+      EXPECT_NEAR(force_n.x, -side * k * depth_m - crossgate(kPlane12_m + side * w_m), 1e-9);
+    }
+  }
+  // Inside the gate's free play: no wall, and the bias toward the rest plane
+  // (not zero at this plane) that the hand holds against, as in the lane.
   const double inside_m = kPlane12_m + w_m - 0.0005;
-  ASSERT_NE(profile.selection.crossgate(inside_m), 0.0);
-  EXPECT_EQ(render_at(renderer, {inside_m, y_m}).x, 0.0);
+  ASSERT_GT(std::abs(crossgate(inside_m)), 1.0);
+  EXPECT_NEAR(render_at(renderer, {inside_m, y_m}).x, -crossgate(inside_m), 1e-9);
+  EXPECT_EQ(renderer.last().wall_force_n.x, 0.0);
+}
+
+TEST(GearboxRenderer, SelectionForceDoesNotStepWhereTheKnobEntersAGate) {
+  const gearbox::GearboxProfile profile = test::six_plus_reverse();
+  const double lane_m = profile.grid.neutral_lane_half_width_m;
+  const double inside_window_m = profile.grid.gate_half_width_m - 0.0005;
+  for (const double offset_m : {0.0, inside_window_m, -inside_window_m}) {
+    const double x_m = kPlane12_m + offset_m;
+    GearboxRenderer renderer(profile);
+    renderer.reset({x_m, 0.0});
+    const double in_lane_n = render_at(renderer, {x_m, lane_m - 1e-6}).x;
+    ASSERT_NE(renderer.state().selection, SelectionState::InGate);
+    const double in_gate_n = render_at(renderer, {x_m, lane_m + 1e-6}).x;
+    ASSERT_EQ(renderer.state().selection, SelectionState::InGate);
+    EXPECT_NEAR(in_gate_n, in_lane_n, 0.01) << "offset " << offset_m;
+  }
 }
 
 TEST(GearboxRenderer, BacklashWallsWhileLockedAreNarrowerThanTheGateWalls) {
   const gearbox::GearboxProfile profile = test::six_plus_reverse();
   const double backlash_m = profile.gears[kGear1].backlash_m;
   const double k = profile.grid.wall_stiffness_n_per_m;
+  const gearbox::Curve& crossgate = profile.selection.crossgate;
   ASSERT_LT(backlash_m + 0.0005, profile.grid.gate_half_width_m);
   const double offset_m = backlash_m + 0.0005;  // beyond the backlash, inside the gate
 
   GearboxRenderer locked(profile);
   locked.reset({kPlane12_m, 0.050});
   ASSERT_EQ(locked.state().selection, SelectionState::Locked);
-  EXPECT_NEAR(render_at(locked, {kPlane12_m + offset_m, 0.050}).x, -k * 0.0005, 1e-9);
-  EXPECT_NEAR(render_at(locked, {kPlane12_m - offset_m, 0.050}).x, k * 0.0005, 1e-9);
-  EXPECT_EQ(render_at(locked, {kPlane12_m + backlash_m - 0.0002, 0.050}).x, 0.0);
+  EXPECT_NEAR(render_at(locked, {kPlane12_m + offset_m, 0.050}).x,
+              -k * 0.0005 - crossgate(kPlane12_m + backlash_m), 1e-9);
+  EXPECT_NEAR(render_at(locked, {kPlane12_m - offset_m, 0.050}).x,
+              k * 0.0005 - crossgate(kPlane12_m - backlash_m), 1e-9);
+  const double inside_m = kPlane12_m + backlash_m - 0.0002;
+  EXPECT_NEAR(render_at(locked, {inside_m, 0.050}).x, -crossgate(inside_m), 1e-9);
+  EXPECT_EQ(locked.last().wall_force_n.x, 0.0);
   EXPECT_EQ(locked.state().selection, SelectionState::Locked);
 
   GearboxRenderer in_gate(profile);
