@@ -90,7 +90,12 @@ void print_summary(const session::SimulationResult& r) {
   fmt::print("gearshift simulate: device {} | {:.0f} Hz control, {} physics sub-steps | {} time\n",
              r.device, r.control_rate_hz, r.physics_substeps,
              r.realtime ? "wall-clock" : "simulated");
-  fmt::print("operator: {} grip, seed {}\n\n", r.grip, r.seed);
+  fmt::print("operator: {} grip, seed {} | stability ", r.grip, r.seed);
+  if (r.selection_stability == r.engagement_stability) {
+    fmt::print("{}\n\n", r.selection_stability);
+  } else {
+    fmt::print("selection {}, engagement {}\n\n", r.selection_stability, r.engagement_stability);
+  }
   fmt::print("  {:<32} {:>13}  {:>16}  {:>16}  {:>9}  {:>9}\n", "step", "time [s]", "target [mm]",
              "reached [mm]", "cmd [N]", "hand [N]");
   fmt::print("  {:<32} {:>13}  {:>16}  {:>16}  {:>9}  {:>9}\n", "", "", "(sel, eng)", "(sel, eng)",
@@ -170,8 +175,9 @@ void add_simulate_command(CLI::App& parent, Action& action) {
                   "Peak speed of the operator's moves and shifts, m/s (default 0.5)");
   cmd->add_option("--method", args->options.stability,
                   "Stability method on both knob axes: none, fixed, adaptive, tdpa, mbpa, mmbpa "
-                  "(NAME[:key=value,...], docs/stability.md)")
-      ->default_str("none");
+                  "(NAME[:key=value,...], docs/stability.md); default tdpa with --gearbox "
+                  "(its walls and end stops), none without")
+      ->default_str("tdpa with --gearbox, else none");
   cmd->add_option("--selection-method", args->options.selection_stability,
                   "Stability method on the selection axis only (overrides --method)");
   cmd->add_option("--engagement-method", args->options.engagement_stability,
@@ -202,6 +208,13 @@ void add_simulate_command(CLI::App& parent, Action& action) {
     }
     if (cmd->count("--shift-speed") > 0) {
       args->options.shift_speed_m_s = args->shift_speed_m_s;
+    }
+    // A gearbox's walls and end stops (60-80 N/mm) need a method: plain
+    // sampled walls under the selection springs' preload bounce (docs/
+    // gearbox-rendering.md, "Selection springs in the gates"). As the demo,
+    // the acceptance tests and `serve` do.
+    if (cmd->count("--method") == 0 && !args->options.gearbox.empty()) {
+      args->options.stability = "tdpa";
     }
     if (args->fault_dump == "none") {
       args->options.fault_dump_path.clear();

@@ -461,6 +461,10 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   result.device = model.name;
   result.device_description = model.description;
   result.grip = options.grip;
+  result.selection_stability =
+      options.selection_stability.empty() ? options.stability : options.selection_stability;
+  result.engagement_stability =
+      options.engagement_stability.empty() ? options.stability : options.engagement_stability;
   result.maneuver = !options.maneuver.empty() ? options.maneuver
                     : profile                 ? default_gearbox_maneuver(*profile)
                                               : default_maneuver();
@@ -602,39 +606,41 @@ nlohmann::json to_json(const SimulationResult& r) {
                      {"peak_commanded_force_n", s.peak_commanded_force_n},
                      {"peak_operator_force_n", s.peak_operator_force_n}});
   }
-  return {{"device", r.device},
-          {"grip", r.grip},
-          {"maneuver", r.maneuver},
-          {"seed", r.seed},
-          {"clock", r.realtime ? "wall" : "simulated"},
-          {"ticks", r.ticks},
-          {"control_rate_hz", r.control_rate_hz},
-          {"physics_substeps", r.physics_substeps},
-          {"sim_time_s", r.sim_time_s},
-          {"wall_time_s", r.wall_time_s},
-          {"realtime_factor", r.realtime_factor},
-          {"overruns", r.overruns},
-          {"missed_deadlines", r.missed_deadlines},
-          {"timing", r.realtime ? to_json(r.timing) : json(nullptr)},
-          {"realtime", r.realtime ? to_json(r.realtime_report) : json(nullptr)},
-          {"telemetry_dropped", r.telemetry_dropped},
-          {"samples_logged", r.samples_logged},
-          {"max_knob_force_n", r.max_knob_force_n},
-          {"max_operator_force_n", r.max_operator_force_n},
-          {"final_knob_position_m", knob_json(r.final_knob_position_m)},
-          {"fault", r.fault},
-          {"stopped_early", r.stopped_early},
-          {"log", r.log_path.empty() ? json(nullptr) : json(r.log_path)},
-          {"fault_dump", r.fault_dump_path.empty() ? json(nullptr) : json(r.fault_dump_path)},
-          {"gearbox", r.gearbox.empty() ? json(nullptr) : json(r.gearbox)},
-          {"gears_reached", r.gears_reached},
-          {"peak_engagement_force_n", peaks},
-          {"violations", r.violations.total()},
-          {"violation_counts",
-           {{"two_gears", r.violations.two_gears},
-            {"gate_crossing_engaged", r.violations.gate_crossing_engaged},
-            {"wall_penetration", r.violations.wall_penetration}}},
-          {"steps", steps}};
+  return {
+      {"device", r.device},
+      {"grip", r.grip},
+      {"stability", {{"selection", r.selection_stability}, {"engagement", r.engagement_stability}}},
+      {"maneuver", r.maneuver},
+      {"seed", r.seed},
+      {"clock", r.realtime ? "wall" : "simulated"},
+      {"ticks", r.ticks},
+      {"control_rate_hz", r.control_rate_hz},
+      {"physics_substeps", r.physics_substeps},
+      {"sim_time_s", r.sim_time_s},
+      {"wall_time_s", r.wall_time_s},
+      {"realtime_factor", r.realtime_factor},
+      {"overruns", r.overruns},
+      {"missed_deadlines", r.missed_deadlines},
+      {"timing", r.realtime ? to_json(r.timing) : json(nullptr)},
+      {"realtime", r.realtime ? to_json(r.realtime_report) : json(nullptr)},
+      {"telemetry_dropped", r.telemetry_dropped},
+      {"samples_logged", r.samples_logged},
+      {"max_knob_force_n", r.max_knob_force_n},
+      {"max_operator_force_n", r.max_operator_force_n},
+      {"final_knob_position_m", knob_json(r.final_knob_position_m)},
+      {"fault", r.fault},
+      {"stopped_early", r.stopped_early},
+      {"log", r.log_path.empty() ? json(nullptr) : json(r.log_path)},
+      {"fault_dump", r.fault_dump_path.empty() ? json(nullptr) : json(r.fault_dump_path)},
+      {"gearbox", r.gearbox.empty() ? json(nullptr) : json(r.gearbox)},
+      {"gears_reached", r.gears_reached},
+      {"peak_engagement_force_n", peaks},
+      {"violations", r.violations.total()},
+      {"violation_counts",
+       {{"two_gears", r.violations.two_gears},
+        {"gate_crossing_engaged", r.violations.gate_crossing_engaged},
+        {"wall_penetration", r.violations.wall_penetration}}},
+      {"steps", steps}};
 }
 
 }  // namespace gearshift::session

@@ -181,6 +181,9 @@ struct SimulationResult {
   std::string device;
   std::string device_description;
   std::string grip;
+  // The stability method on each knob axis, as given (or the default).
+  std::string selection_stability;
+  std::string engagement_stability;
   std::vector<std::string> maneuver;
   std::uint64_t seed{0};
   bool realtime{false};

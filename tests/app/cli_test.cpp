@@ -232,6 +232,9 @@ TEST(Cli, SimulateWithAGearboxReportsGearsAndViolations) {
   }
   // Some gear became engaged (the list is not empty).
   EXPECT_EQ(r.out.find("\"gears_reached\": []"), std::string::npos) << r.out;
+  // A gearbox's walls run through TDPA unless --method says otherwise.
+  EXPECT_NE(r.out.find("\"engagement\": \"tdpa\""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"selection\": \"tdpa\""), std::string::npos) << r.out;
 }
 
 // Acceptance item 3 of the gearbox issue, for the grip that brings enough
@@ -250,9 +253,10 @@ TEST(Cli, CoContractedGripShiftsThroughEveryGearOfEveryShippedGearboxWithoutViol
        "\"5\",\n    \"R\"\n  ]"},
   };
   for (const auto& [box, expected] : boxes) {
-    const CliResult r =
-        run_cli({"simulate", "--gearbox", box, "--grip", "co-contracted", "--json"});
+    const CliResult r = run_cli(
+        {"simulate", "--gearbox", box, "--grip", "co-contracted", "--method", "none", "--json"});
     ASSERT_EQ(r.status, 0) << box << ": " << r.err;
+    EXPECT_NE(r.out.find("\"engagement\": \"none\""), std::string::npos) << box;
     EXPECT_NE(r.out.find(expected), std::string::npos) << box << "\n" << r.out;
     EXPECT_NE(r.out.find("\"violations\": 0,"), std::string::npos) << box << "\n" << r.out;
     EXPECT_NE(r.out.find("\"fault\": \"none\""), std::string::npos) << box;
@@ -288,6 +292,8 @@ TEST(Cli, JsonSummaryHasTheDocumentedFields) {
     EXPECT_NE(r.out.find(field), std::string::npos) << field << "\n" << r.out;
   }
   EXPECT_NE(r.out.find("\"ticks\": 400"), std::string::npos) << r.out;
+  // Without a gearbox the default is plain coupling.
+  EXPECT_NE(r.out.find("\"selection\": \"none\""), std::string::npos) << r.out;
   EXPECT_EQ(r.out.front(), '{');
 }
 
