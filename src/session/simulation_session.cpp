@@ -72,6 +72,13 @@ control::ControlConfig make_control_config(const sim::LeverModel& model,
   return config;
 }
 
+// The method spec an axis runs: its own option (--selection-method,
+// --engagement-method) when given, else --method for both.
+const std::string& axis_method_spec(const SimulationOptions& options,
+                                    const std::string& axis_spec) {
+  return axis_spec.empty() ? options.stability : axis_spec;
+}
+
 }  // namespace
 
 double resolve_control_rate(const sim::LeverModel& model, std::optional<double> rate_hz) {
@@ -352,8 +359,8 @@ SimulationRig::SimulationRig(const sim::LeverModel& model, const SimulationOptio
   const device::DeviceCapabilities caps = plant_->capabilities();
   const std::array<stability::AxisContext, 2> contexts = stability_axis_contexts(caps, rate_hz);
   const auto method_for = [&](const std::string& axis_spec, const char* option) {
-    return axis_spec.empty() ? stability::parse_method_spec(options.stability, "--method")
-                             : stability::parse_method_spec(axis_spec, option);
+    return stability::parse_method_spec(axis_method_spec(options, axis_spec),
+                                        axis_spec.empty() ? "--method" : option);
   };
   stability_ = stability::make_stability_filter(
       method_for(options.selection_stability, "--selection-method"),
@@ -461,10 +468,8 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   result.device = model.name;
   result.device_description = model.description;
   result.grip = options.grip;
-  result.selection_stability =
-      options.selection_stability.empty() ? options.stability : options.selection_stability;
-  result.engagement_stability =
-      options.engagement_stability.empty() ? options.stability : options.engagement_stability;
+  result.selection_stability = axis_method_spec(options, options.selection_stability);
+  result.engagement_stability = axis_method_spec(options, options.engagement_stability);
   result.maneuver = !options.maneuver.empty() ? options.maneuver
                     : profile                 ? default_gearbox_maneuver(*profile)
                                               : default_maneuver();
