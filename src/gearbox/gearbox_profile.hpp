@@ -63,7 +63,7 @@ struct VirtualGrid {
 };
 
 struct SelectionProfiles {
-  Curve crossgate;                 // operator force along +selection vs selection, neutral lane
+  Curve crossgate;                 // operator force along +selection vs selection (lane and gates)
   Curve reverse;                   // crossing into R (inhibitor), beyond reverse_boundary_m
   double reverse_boundary_m{0.0};  // selection where `reverse` takes over
   int reverse_side{-1};            // -1: R lies toward -selection of the boundary, +1: toward +

@@ -421,7 +421,6 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options)
     // Across the gates the walls keep TDPA: the selection bias leans the
     // knob on them, and a plain sampled wall under a preload bounces (a
     // ball on a floor) and shakes the shift that is being measured.
-    o.stability = "none";
     o.selection_stability = "tdpa";
     o.engagement_stability = "none";
     o.log_path.clear();
