@@ -135,7 +135,11 @@ TEST(WallContact, ModifiedMbpaStableStiffnessWithAFingertipIsAtLeastThreeTimesTh
 class RandomContacts : public testing::TestWithParam<std::string> {};
 
 TEST_P(RandomContacts, NeverGenerateMoreThanOneSamplesWork) {
-  constexpr int kRuns = testing_support::randomized_runs(1000);
+  // Under ThreadSanitizer 20 runs: every run takes the same code path on the
+  // same threads (the logger's hand-off), and 100 took 27 s of make test's
+  // 2-core CI budget. The optimized build runs 1000, the ASan tree 100.
+  constexpr int kRuns =
+      testing_support::kThreadSanitizedBuild ? 20 : testing_support::randomized_runs(1000);
   const double resolution_m = 0.23 * 2.0 * 3.141592653589793 / (1048576.0 * 10.0);
   Random rng(2026);
   int worst_run = -1;
