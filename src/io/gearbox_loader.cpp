@@ -45,40 +45,6 @@ constexpr std::uintmax_t kMaxProfileBytes = 1u << 20;
 constexpr double kMaxBoundaryStepN = 0.5;
 constexpr std::string_view kReverseGear = "R";
 
-std::string describe_value(const toml::node& node) {
-  if (const auto* text = node.as_string()) {
-    return "the string " + in_quotes(text->get());
-  }
-  return describe_type(node.type());
-}
-
-std::string metres(double value) { return number_text(value) + " m"; }
-
-// The tables of an array of tables ([[planes]], [[gears]]); required and non-empty.
-std::vector<const toml::table*> table_array(const Section& root, std::string_view key,
-                                            std::string_view meaning) {
-  const toml::array* items = root.array(key, meaning);
-  if (items == nullptr) {
-    root.fail(key, "missing (expected [[" + std::string(key) +
-                       "]] tables: " + std::string(meaning) + ")");
-  }
-  if (items->empty()) {
-    root.fail(key, "expected at least one [[" + std::string(key) + "]] table, got []");
-  }
-  std::vector<const toml::table*> tables;
-  tables.reserve(items->size());
-  for (std::size_t i = 0; i < items->size(); ++i) {
-    const toml::node& item = *items->get(i);
-    const auto* table = item.as_table();
-    if (table == nullptr) {
-      root.fail(fmt::format("{}[{}]", key, i),
-                "expected a table (" + std::string(meaning) + "), got " + describe_value(item));
-    }
-    tables.push_back(table);
-  }
-  return tables;
-}
-
 std::vector<double> number_array(const Section& section, std::string_view key, NumberSpec spec) {
   const toml::array* items = section.array(key, "of numbers");
   if (items == nullptr) {
@@ -230,18 +196,6 @@ std::size_t find_plane(const Section& section, std::string_view key,
   }
   section.fail(
       key, "no plane named " + in_quotes(name) + " (expected one of " + plane_names(planes) + ")");
-}
-
-// Fails unless `value` (read from `key`) is more than `bound` (named `bound_name`);
-// `or_equal` also accepts equality.
-void require_above(const Section& section, std::string_view key, double value, double bound,
-                   std::string_view bound_name, bool or_equal = false) {
-  const bool ok = or_equal ? value >= bound : value > bound;
-  if (!ok) {
-    section.fail(key,
-                 fmt::format("expected {} {} ({}), got {}", or_equal ? "at least" : "more than",
-                             bound_name, metres(bound), metres(value)));
-  }
 }
 
 GearProfile read_gear(const Section& section, const std::vector<PlaneEntry>& planes,
@@ -438,17 +392,7 @@ GearboxProfile read_profile(const toml::table& document, const std::string& orig
     root.fail("name", "expected a non-empty string");
   }
   profile.description = root.string("description", false, "one line about the gearbox");
-  if (const toml::array* notes = root.array("notes", "of strings")) {
-    for (std::size_t i = 0; i < notes->size(); ++i) {
-      const toml::node& item = *notes->get(i);
-      const auto* text = item.as_string();
-      if (text == nullptr) {
-        root.fail(fmt::format("notes[{}]", i),
-                  "expected a string (an assumption or a source), got " + describe_value(item));
-      }
-      profile.notes.push_back(text->get());
-    }
-  }
+  profile.notes = string_array(root, "notes", "an assumption or a source");
   profile.interpolation = read_interpolation(root);
   GridKeys grid = read_grid(root);
   profile.grid = grid.grid;

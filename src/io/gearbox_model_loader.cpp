@@ -37,58 +37,6 @@ using physics::SynchronizerParams;
 constexpr std::int64_t kFormatVersion = 1;
 constexpr std::uintmax_t kMaxModelBytes = 1u << 20;
 
-// Short: a sum of positions prints as 0.019, not 0.019000000000000003.
-std::string metres(double value) { return fmt::format("{:.6g} m", value); }
-
-std::vector<const toml::table*> table_array(const Section& root, std::string_view key,
-                                            std::string_view meaning) {
-  const toml::array* items = root.array(key, meaning);
-  if (items == nullptr) {
-    root.fail(key, "missing (expected [[" + std::string(key) +
-                       "]] tables: " + std::string(meaning) + ")");
-  }
-  if (items->empty()) {
-    root.fail(key, "expected at least one [[" + std::string(key) + "]] table, got []");
-  }
-  std::vector<const toml::table*> tables;
-  for (std::size_t i = 0; i < items->size(); ++i) {
-    const auto* table = items->get(i)->as_table();
-    if (table == nullptr) {
-      root.fail(fmt::format("{}[{}]", key, i), "expected a table (" + std::string(meaning) +
-                                                   "), got " +
-                                                   describe_type(items->get(i)->type()));
-    }
-    tables.push_back(table);
-  }
-  return tables;
-}
-
-// Fails unless value > bound (`bound_name` says what the bound is).
-void require_above(const Section& section, std::string_view key, double value, double bound,
-                   const std::string& bound_name) {
-  if (!(value > bound)) {
-    section.fail(key, fmt::format("expected more than {} ({}), got {}", bound_name, metres(bound),
-                                  metres(value)));
-  }
-}
-
-std::vector<std::string> read_notes(const Section& root) {
-  std::vector<std::string> notes;
-  const toml::array* items = root.array("notes", "of strings");
-  if (items == nullptr) {
-    return notes;
-  }
-  for (std::size_t i = 0; i < items->size(); ++i) {
-    const auto* text = items->get(i)->as_string();
-    if (text == nullptr) {
-      root.fail(fmt::format("notes[{}]", i),
-                "expected a string, got " + describe_type(items->get(i)->type()));
-    }
-    notes.push_back(text->get());
-  }
-  return notes;
-}
-
 SynchronizerParams read_synchronizer(const Section& root) {
   const Section s(root.table("synchronizer", "cone synchronizer constants"), "synchronizer",
                   root.origin(),
@@ -344,7 +292,7 @@ GearboxModelParams parse(const toml::table& document, const std::string& origin)
   model.name = root.string("name", true, "the model's name, e.g. \"C635\"");
   model.gearbox = root.string("gearbox", true, "the gearbox profile it models, e.g. \"c635\"");
   model.description = root.string("description", false, "one line");
-  model.notes = read_notes(root);
+  model.notes = string_array(root, "notes", "an assumption or a source");
   const Section knob(root.table("knob", "mass_kg"), "knob", origin, {"mass_kg"});
   model.knob_mass_kg = knob.number("mass_kg", {Domain::Positive, "kg"});
   model.synchronizer = read_synchronizer(root);

@@ -171,6 +171,14 @@ inline std::string join(const Strings& items, std::string_view separator) {
 }
 
 // One TOML table at a known key path, with the set of keys it may contain.
+// A value as an error message names it: a string with its text, else its type.
+inline std::string describe_value(const toml::node& node) {
+  if (const auto* text = node.as_string()) {
+    return "the string " + in_quotes(text->get());
+  }
+  return describe_type(node.type());
+}
+
 class Section {
  public:
   Section(const toml::table& table, std::string path, const std::string& origin,
@@ -227,7 +235,7 @@ class Section {
     const std::string expected = fmt::format("an integer {} ({})", range, meaning);
     const auto* integer = node->as_integer();
     if (integer == nullptr) {
-      fail(key, "expected " + expected + ", got " + describe(*node));
+      fail(key, "expected " + expected + ", got " + describe_value(*node));
     }
     const std::int64_t value = integer->get();
     if (value < min || value > max) {
@@ -246,7 +254,7 @@ class Section {
     }
     const auto* text = node->as_string();
     if (text == nullptr) {
-      fail(key, "expected a string (" + std::string(meaning) + "), got " + describe(*node));
+      fail(key, "expected a string (" + std::string(meaning) + "), got " + describe_value(*node));
     }
     return text->get();
   }
@@ -258,7 +266,7 @@ class Section {
     }
     const auto* flag = node->as_boolean();
     if (flag == nullptr) {
-      fail(key, "expected true or false, got " + describe(*node));
+      fail(key, "expected true or false, got " + describe_value(*node));
     }
     return flag->get();
   }
@@ -270,7 +278,7 @@ class Section {
     }
     const auto* sub = node->as_table();
     if (sub == nullptr) {
-      fail(key, "expected a table (" + std::string(meaning) + "), got " + describe(*node));
+      fail(key, "expected a table (" + std::string(meaning) + "), got " + describe_value(*node));
     }
     return *sub;
   }
@@ -283,7 +291,7 @@ class Section {
     }
     const auto* items = node->as_array();
     if (items == nullptr) {
-      fail(key, "expected an array (" + std::string(meaning) + "), got " + describe(*node));
+      fail(key, "expected an array (" + std::string(meaning) + "), got " + describe_value(*node));
     }
     return items;
   }
@@ -296,7 +304,7 @@ class Section {
       value = floating->get();
     } else {
       throw InputError(origin_ + ": " + where,
-                       "expected " + expectation(spec) + ", got " + describe(node));
+                       "expected " + expectation(spec) + ", got " + describe_value(node));
     }
     if (!in_domain(value, spec.domain)) {
       throw InputError(origin_ + ": " + where,
@@ -309,13 +317,6 @@ class Section {
   const std::string& path() const { return path_; }
 
  private:
-  static std::string describe(const toml::node& node) {
-    if (const auto* text = node.as_string()) {
-      return "the string " + in_quotes(text->get());
-    }
-    return describe_type(node.type());
-  }
-
   void reject_unknown_keys() const {
     for (const auto& [key, node] : table_) {
       const std::string_view name = key.str();
@@ -346,6 +347,69 @@ class Section {
   const std::string& origin_;
   std::vector<std::string_view> allowed_;
 };
+
+// A length in an error message: nine significant digits, so a sum of
+// positions prints as 0.019, not 0.019000000000000003, and two lengths that
+// differ in a loaded file still print apart.
+inline std::string metres(double value) { return fmt::format("{:.9g} m", value); }
+
+// Fails unless `value` (read from `key`) is more than `bound` (named
+// `bound_name` in the message); `or_equal` also accepts equality.
+inline void require_above(const Section& section, std::string_view key, double value, double bound,
+                          std::string_view bound_name, bool or_equal = false) {
+  const bool ok = or_equal ? value >= bound : value > bound;
+  if (!ok) {
+    section.fail(key,
+                 fmt::format("expected {} {} ({}), got {}", or_equal ? "at least" : "more than",
+                             bound_name, metres(bound), metres(value)));
+  }
+}
+
+// The tables of a required, non-empty array of tables ([[planes]], [[gears]]).
+inline std::vector<const toml::table*> table_array(const Section& root, std::string_view key,
+                                                   std::string_view meaning) {
+  const toml::array* items = root.array(key, meaning);
+  if (items == nullptr) {
+    root.fail(key, "missing (expected [[" + std::string(key) +
+                       "]] tables: " + std::string(meaning) + ")");
+  }
+  if (items->empty()) {
+    root.fail(key, "expected at least one [[" + std::string(key) + "]] table, got []");
+  }
+  std::vector<const toml::table*> tables;
+  tables.reserve(items->size());
+  for (std::size_t i = 0; i < items->size(); ++i) {
+    const toml::node& item = *items->get(i);
+    const auto* table = item.as_table();
+    if (table == nullptr) {
+      root.fail(fmt::format("{}[{}]", key, i),
+                "expected a table (" + std::string(meaning) + "), got " + describe_value(item));
+    }
+    tables.push_back(table);
+  }
+  return tables;
+}
+
+// An optional array of strings (`notes`, each `meaning`); absent is empty.
+inline std::vector<std::string> string_array(const Section& root, std::string_view key,
+                                             std::string_view meaning) {
+  std::vector<std::string> strings;
+  const toml::array* items = root.array(key, "of strings");
+  if (items == nullptr) {
+    return strings;
+  }
+  strings.reserve(items->size());
+  for (std::size_t i = 0; i < items->size(); ++i) {
+    const toml::node& item = *items->get(i);
+    const auto* text = item.as_string();
+    if (text == nullptr) {
+      root.fail(fmt::format("{}[{}]", key, i),
+                "expected a string (" + std::string(meaning) + "), got " + describe_value(item));
+    }
+    strings.push_back(text->get());
+  }
+  return strings;
+}
 
 // Checks `format` and `version` first: a file of another format would
 // otherwise be reported key by key.
