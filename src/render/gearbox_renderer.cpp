@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <optional>
 
 namespace gearshift::render {
 
@@ -237,7 +238,7 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
   // Where the gate's walls leave the selector free: the whole lane, the
   // funnel's width in a gate, the backlash in gear (walls a knob beyond it
   // presses are the virtual wall's compliance, not selector travel).
-  double free_half_width_m = -1.0;  // < 0: no gate
+  std::optional<double> free_half_width_m;  // none in the lane
   switch (state.selection) {
     case SelectionState::FreeInLane:
     case SelectionState::Crossgate:
@@ -259,13 +260,13 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
     case SelectionState::Locked: {
       // Engaged: only the gear's backlash is free (defensive fallback to the
       // gate width if the machine ever reports Locked without a gear).
-      free_half_width_m =
+      const double backlash_m =
           state.engaged_gear != kNoGear
               ? profile_.gears[static_cast<std::size_t>(state.engaged_gear)].backlash_m
               : grid.gate_half_width_m;
-      wall_n =
-          two_sided_walls_n(x_m, vx_m_s, plane_m, free_half_width_m, grid.wall_stiffness_n_per_m,
-                            grid.wall_damping_n_s_per_m, deepest_m);
+      free_half_width_m = backlash_m;
+      wall_n = two_sided_walls_n(x_m, vx_m_s, plane_m, backlash_m, grid.wall_stiffness_n_per_m,
+                                 grid.wall_damping_n_s_per_m, deepest_m);
       break;
     }
   }
@@ -278,9 +279,9 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
   // is continuous where a gate's window starts and does not grow with a
   // wall's penetration.
   const double selector_m =
-      free_half_width_m < 0.0
-          ? x_m
-          : plane_m + std::clamp(x_m - plane_m, -free_half_width_m, free_half_width_m);
+      free_half_width_m
+          ? plane_m + std::clamp(x_m - plane_m, -*free_half_width_m, *free_half_width_m)
+          : x_m;
   const bool toward_reverse =
       !selection.reverse.empty() &&
       (selector_m - selection.reverse_boundary_m) * static_cast<double>(selection.reverse_side) >
