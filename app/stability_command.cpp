@@ -464,17 +464,19 @@ void add_identify(CLI::App* parent, Action& action) {
           list.push_back({{"gear", g.gear},
                           {"context", g.index},
                           {"damping_n_s_per_m", g.damping_n_s_per_m},
+                          {"mass_kg", g.mass_kg},
                           {"r_squared", g.r_squared},
                           {"samples", g.samples},
                           {"profile_damping_n_s_per_m", g.profile_damping_n_s_per_m}});
         }
         std::puts(nlohmann::json{{"gears", list}, {"method", spec}}.dump(2).c_str());
       } else {
-        fmt::print("  {:<4} {:>7} {:>14} {:>10} {:>9} {:>17}\n", "gear", "context", "B [N s/m]",
-                   "r^2", "samples", "profile B [N s/m]");
+        fmt::print("  {:<4} {:>7} {:>14} {:>10} {:>10} {:>9} {:>17}\n", "gear", "context",
+                   "B [N s/m]", "mass [kg]", "r^2", "samples", "profile B [N s/m]");
         for (const session::GearDamping& g : gears) {
-          fmt::print("  {:<4} {:>7} {:>14.2f} {:>10.3f} {:>9} {:>17.1f}\n", g.gear, g.index,
-                     g.damping_n_s_per_m, g.r_squared, g.samples, g.profile_damping_n_s_per_m);
+          fmt::print("  {:<4} {:>7} {:>14.2f} {:>10.3f} {:>10.3f} {:>9} {:>17.1f}\n", g.gear,
+                     g.index, g.damping_n_s_per_m, g.mass_kg, g.r_squared, g.samples,
+                     g.profile_damping_n_s_per_m);
         }
         fmt::print("\n  --method {}\n", spec);
       }

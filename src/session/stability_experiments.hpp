@@ -109,14 +109,16 @@ StiffnessSearch max_stable_wall_stiffness(const WallExperimentOptions& options, 
 // at different shift speeds with plain coupling (options.gearbox must be
 // set; the method is ignored). While the knob is in a gear's gate its
 // samples are binned by position (2 mm) and direction; within a bin the
-// profile's force is the same on every pass, so the least-squares line of
-// the force differences against the velocity differences about each bin's
-// mean gives that gear's damping: the profile's own plus the device's, and
-// what the hand's inertia leaves in it.
+// profile's force is a line in position, the same on every pass, so the
+// least-squares fit of the force against velocity and acceleration about
+// each bin's line gives that gear's damping (the profile's own plus the
+// device's) and the mass the load cell moves (the hand's and the device's
+// at the knob).
 struct GearDamping {
   std::string gear;
   int index{-1};  // into the profile's gears: the adaptive method's context
   double damping_n_s_per_m{0.0};
+  double mass_kg{0.0};  // the acceleration's column: the mass the hand moves
   double r_squared{0.0};
   std::size_t samples{0};
   double profile_damping_n_s_per_m{0.0};  // what the profile renders, for comparison

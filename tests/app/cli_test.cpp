@@ -476,6 +476,12 @@ TEST(Cli, StabilityIdentifyPrintsTheAdaptiveMethodForEveryGear) {
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["gears"].size(), 6U);
+  for (const auto& gear : j["gears"]) {
+    for (const char* field : {"gear", "context", "damping_n_s_per_m", "mass_kg", "r_squared",
+                              "samples", "profile_damping_n_s_per_m"}) {
+      EXPECT_TRUE(gear.contains(field)) << field;
+    }
+  }
   const std::string method = j["method"];
   EXPECT_EQ(method.rfind("adaptive:g0=", 0), 0U) << method;
   // The printed method runs as it is.

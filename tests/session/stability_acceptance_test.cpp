@@ -11,6 +11,7 @@
 
 #include "core/input_error.hpp"
 #include "core/random.hpp"
+#include "io/device_preset.hpp"
 #include "randomized_budget.hpp"
 #include "session/stability_experiments.hpp"
 #include "sim/hand.hpp"
@@ -236,9 +237,9 @@ TEST(GearDamping, IdentifiesEachC635GearWithinAQuarterOfTheDampingItRenders) {
     // The profile's damping along the gate plus the device's own 0.378 N s/m.
     const double rendered = g.profile_damping_n_s_per_m + 0.378;
     std::printf(
-        "[ adaptive ] c635 gear %s: identified %.2f N s/m (renders %.2f), r^2 %.3f, %zu "
+        "[ adaptive ] c635 gear %s: identified %.2f N s/m (renders %.2f), %.3f kg, r^2 %.3f, %zu "
         "samples\n",
-        g.gear.c_str(), g.damping_n_s_per_m, rendered, g.r_squared, g.samples);
+        g.gear.c_str(), g.damping_n_s_per_m, rendered, g.mass_kg, g.r_squared, g.samples);
     EXPECT_NEAR(g.damping_n_s_per_m, rendered, 0.25 * rendered) << "gear " << g.gear;
     EXPECT_GT(g.samples, 500U) << "gear " << g.gear;
   }
@@ -248,6 +249,32 @@ TEST(GearDamping, IdentifiesEachC635GearWithinAQuarterOfTheDampingItRenders) {
   EXPECT_EQ(parsed.kind, stability::MethodKind::Adaptive);
   for (const GearDamping& g : gears) {
     EXPECT_NEAR(parsed.adaptive.at(g.index), std::max(0.0, g.damping_n_s_per_m), 1e-9);
+  }
+}
+
+// With the acceleration as a column, the fit explains the force in each bin
+// (with the velocity alone r^2 was 0.02-0.12: the inertia of the hand and the
+// knob was most of what differed between passes), and its slope is the mass
+// the hand's load cell moves: the hand's own and the device's at the knob.
+TEST(GearDamping, TheAccelerationColumnIsTheMassOfTheHandAndTheKnob) {
+  SimulationOptions options;
+  options.gearbox = "c514";
+  options.grip = "firm";
+  const sim::LeverModel model = io::load_device_preset(std::string(io::kDefaultDevicePreset));
+  const double radius_m = model.geometry.radius_m();
+  const double knob_mass_kg = model.axes[1].joint_inertia_kg_m2() / (radius_m * radius_m);
+  const double moved_kg = sim::grip_preset("firm").mass_kg + knob_mass_kg;
+  const std::vector<GearDamping> gears = identify_gear_damping(options);
+  ASSERT_EQ(gears.size(), 6U);
+  for (const GearDamping& g : gears) {
+    const double rendered = g.profile_damping_n_s_per_m + 0.378;
+    std::printf(
+        "[ adaptive ] c514 gear %s: %.2f N s/m (renders %.2f), %.3f kg (moves %.3f), "
+        "r^2 %.3f\n",
+        g.gear.c_str(), g.damping_n_s_per_m, rendered, g.mass_kg, moved_kg, g.r_squared);
+    EXPECT_GT(g.r_squared, 0.8) << "gear " << g.gear;
+    EXPECT_NEAR(g.mass_kg, moved_kg, 0.1 * moved_kg) << "gear " << g.gear;
+    EXPECT_NEAR(g.damping_n_s_per_m, rendered, 0.1 * rendered) << "gear " << g.gear;
   }
 }
 
