@@ -175,9 +175,9 @@ void add_simulate_command(CLI::App& parent, Action& action) {
                   "Peak speed of the operator's moves and shifts, m/s (default 0.5)");
   cmd->add_option("--method", args->options.stability,
                   "Stability method on both knob axes: none, fixed, adaptive, tdpa, mbpa, mmbpa "
-                  "(NAME[:key=value,...], docs/stability.md); default tdpa with --gearbox "
+                  "(NAME[:key=value,...], docs/stability.md), or auto: tdpa with --gearbox "
                   "(its walls and end stops), none without")
-      ->default_str("tdpa with --gearbox, else none");
+      ->default_str("auto");
   cmd->add_option("--selection-method", args->options.selection_stability,
                   "Stability method on the selection axis only (overrides --method)");
   cmd->add_option("--engagement-method", args->options.engagement_stability,
@@ -208,13 +208,6 @@ void add_simulate_command(CLI::App& parent, Action& action) {
     }
     if (cmd->count("--shift-speed") > 0) {
       args->options.shift_speed_m_s = args->shift_speed_m_s;
-    }
-    // A gearbox's walls and end stops (60-80 N/mm) need a method: plain
-    // sampled walls under the selection springs' preload bounce (docs/
-    // gearbox-rendering.md, "Selection springs in the gates"). As the demo,
-    // the acceptance tests and `serve` do.
-    if (cmd->count("--method") == 0 && !args->options.gearbox.empty()) {
-      args->options.stability = "tdpa";
     }
     if (args->fault_dump == "none") {
       args->options.fault_dump_path.clear();

@@ -73,10 +73,15 @@ control::ControlConfig make_control_config(const sim::LeverModel& model,
 }
 
 // The method spec an axis runs: its own option (--selection-method,
-// --engagement-method) when given, else --method for both.
-const std::string& axis_method_spec(const SimulationOptions& options,
-                                    const std::string& axis_spec) {
-  return axis_spec.empty() ? options.stability : axis_spec;
+// --engagement-method) when given, else --method for both; "auto" is tdpa
+// with a gearbox and none without (SimulationOptions::stability).
+std::string axis_method_spec(const SimulationOptions& options, const std::string& axis_spec,
+                             bool renders_gearbox) {
+  const std::string& spec = axis_spec.empty() ? options.stability : axis_spec;
+  if (spec == "auto") {
+    return renders_gearbox ? "tdpa" : "none";
+  }
+  return spec;
 }
 
 }  // namespace
@@ -359,7 +364,7 @@ SimulationRig::SimulationRig(const sim::LeverModel& model, const SimulationOptio
   const device::DeviceCapabilities caps = plant_->capabilities();
   const std::array<stability::AxisContext, 2> contexts = stability_axis_contexts(caps, rate_hz);
   const auto method_for = [&](const std::string& axis_spec, const char* option) {
-    return stability::parse_method_spec(axis_method_spec(options, axis_spec),
+    return stability::parse_method_spec(axis_method_spec(options, axis_spec, gearbox != nullptr),
                                         axis_spec.empty() ? "--method" : option);
   };
   stability_ = stability::make_stability_filter(
@@ -468,8 +473,10 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   result.device = model.name;
   result.device_description = model.description;
   result.grip = options.grip;
-  result.selection_stability = axis_method_spec(options, options.selection_stability);
-  result.engagement_stability = axis_method_spec(options, options.engagement_stability);
+  result.selection_stability =
+      axis_method_spec(options, options.selection_stability, profile.has_value());
+  result.engagement_stability =
+      axis_method_spec(options, options.engagement_stability, profile.has_value());
   result.maneuver = !options.maneuver.empty() ? options.maneuver
                     : profile                 ? default_gearbox_maneuver(*profile)
                                               : default_maneuver();

@@ -48,9 +48,12 @@ struct SimulationOptions {
   int realtime_priority{80};
   int realtime_cpu{-1};
   std::string gearbox;  // profile name or TOML path; empty = spring-wall demo renderer
-  // Stability method per knob axis (stability/method_factory.hpp grammar);
-  // the per-axis fields override `stability` when not empty.
-  std::string stability{"none"};
+  // Stability method per knob axis (stability/method_factory.hpp grammar),
+  // or "auto": tdpa when a gearbox is rendered (its walls and end stops,
+  // 60-80 N/mm, bounce as plain sampled walls under the selection springs'
+  // preload: docs/gearbox-rendering.md), none on the spring-wall demo. The
+  // per-axis fields override `stability` when not empty.
+  std::string stability{"auto"};
   std::string selection_stability;
   std::string engagement_stability;
   // Velocity estimator (estimation/estimator_factory.hpp grammar).

@@ -641,6 +641,33 @@ TEST(GearboxSession, MalformedGearboxFileThrowsOneLineInputErrorNamingFileAndKey
   EXPECT_FALSE(std::filesystem::exists(options.log_path + ".partial"));
 }
 
+// A library caller that names a gearbox and no method gets TDPA on its walls
+// and end stops, as the CLI, the demo and `serve` do: plain sampled walls
+// under the selection springs' preload bounce. The spring-wall demo keeps
+// plain coupling; an explicit method, or an axis's own, wins.
+TEST(GearboxSession, DefaultMethodIsTdpaWithAGearboxAndNoneWithout) {
+  SimulationOptions with_gearbox;
+  with_gearbox.gearbox = "c635";
+  with_gearbox.duration_s = 0.2;
+  with_gearbox.fault_dump_path.clear();
+  const SimulationResult gearbox_run = run_simulation(with_gearbox);
+  EXPECT_EQ(gearbox_run.selection_stability, "tdpa");
+  EXPECT_EQ(gearbox_run.engagement_stability, "tdpa");
+
+  SimulationOptions spring_wall = with_gearbox;
+  spring_wall.gearbox.clear();
+  const SimulationResult spring_wall_run = run_simulation(spring_wall);
+  EXPECT_EQ(spring_wall_run.selection_stability, "none");
+  EXPECT_EQ(spring_wall_run.engagement_stability, "none");
+
+  SimulationOptions overridden = with_gearbox;
+  overridden.stability = "none";
+  overridden.selection_stability = "mmbpa";
+  const SimulationResult overridden_run = run_simulation(overridden);
+  EXPECT_EQ(overridden_run.selection_stability, "mmbpa");
+  EXPECT_EQ(overridden_run.engagement_stability, "none");
+}
+
 TEST(GearboxSession, UnknownGearboxNameThrowsInputErrorListingTheShippedOnes) {
   SimulationOptions options = gearbox_options("c999", "relaxed");
   try {
