@@ -220,6 +220,20 @@ TEST(Cli, UnknownGearboxListsTheShippedOnes) {
   EXPECT_NE(r.err.find("c635"), std::string::npos) << r.err;
 }
 
+// `auto` is the default and a valid value, so an unknown method's one line
+// lists it with the methods; `auto` on one axis resolves as on both.
+TEST(Cli, SimulateUnknownMethodListsAutoAndAutoOnOneAxisResolves) {
+  const CliResult bad = run_cli({"simulate", "--method", "bogus", "--duration", "0.1"});
+  expect_one_line_error(bad, "--method: unknown stability method 'bogus'");
+  EXPECT_NE(bad.err.find("or auto"), std::string::npos) << bad.err;
+  const CliResult axis = run_cli({"simulate", "--gearbox", "c635", "--engagement-method", "auto",
+                                  "--method", "none", "--duration", "0.1", "--json"});
+  ASSERT_EQ(axis.status, 0) << axis.err;
+  const nlohmann::json j = nlohmann::json::parse(axis.out);
+  EXPECT_EQ(j["stability"]["selection"], "none");
+  EXPECT_EQ(j["stability"]["engagement"], "tdpa");
+}
+
 TEST(Cli, SimulateWithAGearboxReportsGearsAndViolations) {
   const CliResult r = run_cli(
       {"simulate", "--gearbox", "c635", "--grip", "co-contracted", "--json", "--duration", "3"});
