@@ -170,7 +170,6 @@ inline std::string join(const Strings& items, std::string_view separator) {
   return out;
 }
 
-// One TOML table at a known key path, with the set of keys it may contain.
 // A value as an error message names it: a string with its text, else its type.
 inline std::string describe_value(const toml::node& node) {
   if (const auto* text = node.as_string()) {
@@ -179,6 +178,7 @@ inline std::string describe_value(const toml::node& node) {
   return describe_type(node.type());
 }
 
+// One TOML table at a known key path, with the set of keys it may contain.
 class Section {
  public:
   Section(const toml::table& table, std::string path, const std::string& origin,

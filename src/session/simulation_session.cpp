@@ -364,22 +364,11 @@ SimulationRig::SimulationRig(const sim::LeverModel& model, const SimulationOptio
   const device::DeviceCapabilities caps = plant_->capabilities();
   const std::array<stability::AxisContext, 2> contexts = stability_axis_contexts(caps, rate_hz);
   const auto method_for = [&](const std::string& axis_spec, const char* option) {
-    const std::string spec = axis_method_spec(options, axis_spec, gearbox != nullptr);
-    const std::string where = axis_spec.empty() ? "--method" : option;
-    // The session also takes "auto" (resolved above), which the method
-    // grammar does not know: an unknown name's one line lists it too.
-    const std::string name = spec.substr(0, spec.find(':'));
-    const std::vector<std::string>& names = stability::method_names();
-    if (std::find(names.begin(), names.end(), name) == names.end()) {
-      std::string valid;
-      for (const std::string& n : names) {
-        valid += n + ", ";
-      }
-      throw InputError(where, "unknown stability method '" + name + "': expected one of " + valid +
-                                  "or auto (tdpa with a gearbox, none without), optionally " +
-                                  "followed by :key=value,...");
-    }
-    return stability::parse_method_spec(spec, where);
+    // The session also takes "auto" (resolved by axis_method_spec), which the
+    // method grammar does not know: an unknown name's one line lists it too.
+    return stability::parse_method_spec(axis_method_spec(options, axis_spec, gearbox != nullptr),
+                                        axis_spec.empty() ? "--method" : option,
+                                        "auto (tdpa with a gearbox, none without)");
   };
 
   stability_ = stability::make_stability_filter(

@@ -184,7 +184,7 @@ struct SimulationResult {
   std::string device;
   std::string device_description;
   std::string grip;
-  // The stability method on each knob axis, as given (or the default).
+  // The stability method each knob axis ran ("auto" resolved).
   std::string selection_stability;
   std::string engagement_stability;
   std::vector<std::string> maneuver;

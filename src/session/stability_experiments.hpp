@@ -106,8 +106,9 @@ StiffnessSearch max_stable_wall_stiffness(const WallExperimentOptions& options, 
 
 // Adaptive damping for a gearbox, identified per gear like the thesis's
 // table 5.5: the simulated operator runs the full shift sequence three times
-// at different shift speeds with plain coupling (options.gearbox must be
-// set; the method is ignored). While the knob is in a gear's gate its
+// at different shift speeds with plain coupling along the gate and TDPA on
+// the gate walls (options.gearbox must be set; the method options are
+// ignored). While the knob is in a gear's gate its
 // samples are binned by position (2 mm) and direction; within a bin the
 // profile's force is a line in position, the same on every pass, so the
 // least-squares fit of the force against velocity and acceleration about

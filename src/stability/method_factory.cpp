@@ -60,7 +60,8 @@ const char* to_string(MethodKind kind) noexcept {
   return "none";
 }
 
-MethodSpec parse_method_spec(std::string_view spec, std::string_view where) {
+MethodSpec parse_method_spec(std::string_view spec, std::string_view where,
+                             std::string_view also_valid) {
   const std::size_t colon = spec.find(':');
   const std::string_view name = spec.substr(0, colon);
   MethodSpec out;
@@ -75,6 +76,9 @@ MethodSpec parse_method_spec(std::string_view spec, std::string_view where) {
     std::string valid;
     for (const Named& n : kNames) {
       valid += (valid.empty() ? "" : ", ") + std::string(n.name);
+    }
+    if (!also_valid.empty()) {
+      valid += ", or " + std::string(also_valid);
     }
     throw InputError(std::string(where), "unknown stability method '" + std::string(name) +
                                              "': expected one of " + valid +

@@ -59,7 +59,10 @@ struct AxisContext {
 };
 
 // Throws InputError(where, ...) naming the spec and what was expected.
-MethodSpec parse_method_spec(std::string_view spec, std::string_view where);
+// `also_valid` names what else the caller accepts in place of a method (a
+// session's "auto"), so an unknown name's one line lists it too.
+MethodSpec parse_method_spec(std::string_view spec, std::string_view where,
+                             std::string_view also_valid = {});
 
 // Fills defaults that depend on the device (credit, cell width, delay).
 std::unique_ptr<AxisMethod> make_axis_method(const MethodSpec& spec, const AxisContext& axis);
