@@ -163,10 +163,7 @@ LatencyResult measure(const LatencyArgs& args) {
           std::fprintf(stderr, "gearshift latency: warning: %s\n", message.c_str());
         }
       });
-  // Torque to zero on every exit path.
-  if (result.stats.stopped_early) {
-    rig.loop().trip(control::FaultCause::StopRequested);
-  }
+  // Torque to zero on every exit path (the driver latched a stop request).
   rig.loop().disable();
   result.fault = control::to_string(rig.loop().fault());
   return result;

@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <future>
 #include <memory>
 #include <string>
 #include <thread>
@@ -14,6 +17,7 @@
 
 #include "commands.hpp"
 #include "control/realtime.hpp"
+#include "control/stop_signal.hpp"
 #include "control/timing_stats.hpp"
 #include "core/input_error.hpp"
 #include "io/device_preset.hpp"
@@ -28,27 +32,77 @@ namespace {
 
 constexpr auto kStopPollInterval = std::chrono::milliseconds(50);
 constexpr std::size_t kMaxTokenBytes = 256;
+// Once the control loop has stopped, the dashboard server gets this long to
+// close its connections; past it the process exits without waiting for it.
+constexpr auto kServerStopLimit = std::chrono::seconds(2);
+constexpr const char* kDefaultFaultDump = "gearshift-fault.csv";
 
 struct ServeArgs {
   session::LiveOptions options;
   serve::DashboardServerOptions server;
   double duration_s{0.0};
   bool no_realtime{false};
-  std::string summary_json;  // empty: none
+  std::string summary_json;                   // empty: none
+  std::string fault_dump{kDefaultFaultDump};  // "none": no dumps
 };
+
+// The stop that ended the run: which signal, and how long after it the
+// control thread wrote zero torque (both from CLOCK_MONOTONIC).
+struct StopFigures {
+  int signal_number{0};  // 0: not a signal (--duration)
+  double signal_to_zero_torque_s{0.0};
+};
+
+StopFigures stop_figures(const session::LiveSession& live) {
+  StopFigures figures;
+  figures.signal_number = control::stop_signal_number();
+  const std::int64_t signal_ns = control::stop_signal_time_ns();
+  const std::int64_t zero_ns = live.stopped_at_ns();
+  if (figures.signal_number != 0 && signal_ns > 0 && zero_ns > 0) {
+    figures.signal_to_zero_torque_s = static_cast<double>(zero_ns - signal_ns) * 1e-9;
+  }
+  return figures;
+}
+
+const char* signal_name(int number) {
+  switch (number) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    default:
+      return "signal";
+  }
+}
 
 // The run's figures for scripts (scripts/bench-dashboard.sh), written whole
 // (FILE.partial, then renamed).
 void write_summary_json(const std::string& path, session::LiveSession& live,
-                        const session::LiveFrame& last) {
+                        const session::LiveFrame& last, const StopFigures& stop) {
   const control::CycleTimingSummary timing = live.timing_summary();
   const control::RealtimeReport realtime = live.realtime_report();
+  nlohmann::json dumps = nlohmann::json::array();
+  for (const session::FaultDumpRecord& dump : live.fault_dumps()) {
+    dumps.push_back(
+        {{"path", dump.path},
+         {"fault", control::to_string(dump.cause)},
+         {"error", dump.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(dump.error)}});
+  }
   const nlohmann::json summary = {
       {"ticks", live.ticks()},
       {"time_s", last.time_s},
       {"overruns", timing.overruns},
       {"missed_deadlines", timing.missed_deadlines},
+      {"stalls", timing.stalls},
+      {"first_stall_detected_monotonic_ns", timing.first_stall_detected_ns},
       {"fault", last.fault != nullptr ? last.fault : "none"},
+      {"fault_dumps", dumps},
+      {"stop",
+       {{"signal", stop.signal_number != 0 ? nlohmann::json(signal_name(stop.signal_number))
+                                           : nlohmann::json(nullptr)},
+        {"signal_to_zero_torque_s", stop.signal_number != 0
+                                        ? nlohmann::json(stop.signal_to_zero_torque_s)
+                                        : nlohmann::json(nullptr)}}},
       {"realtime_description", realtime.requested ? control::describe(realtime)
                                                   : std::string("ordinary thread (--no-realtime)")},
       {"realtime", session::to_json(realtime)},
@@ -95,6 +149,18 @@ std::string url_host(const std::string& address) {
   return address.find(':') != std::string::npos ? "[" + address + "]" : address;
 }
 
+// Stops the server on a thread of its own and waits at most `limit` for it.
+// False: it is still stopping (its thread is left running, detached).
+bool stop_within(serve::DashboardServer& server, std::chrono::milliseconds limit) {
+  auto done = std::make_shared<std::promise<void>>();
+  std::future<void> stopped = done->get_future();
+  std::thread([&server, done] {
+    server.stop();
+    done->set_value();
+  }).detach();
+  return stopped.wait_for(limit) == std::future_status::ready;
+}
+
 int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   if (duration_given && !(std::isfinite(args.duration_s) && args.duration_s > 0.0)) {
     throw InputError("--duration",
@@ -113,6 +179,11 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   // --priority, --cpu), each as an InputError naming its option.
   args.options.realtime = !args.no_realtime;
   args.options.test_hooks = args.server.test_hooks;
+  // The control thread watches the signal flag itself: a stop reaches the
+  // motors within a cycle, whatever the other threads are doing.
+  args.options.stop_signal = &g_stop_requested;
+  args.options.fault_dump_path = args.fault_dump == "none" ? std::string() : args.fault_dump;
+  args.options.fault_dump_origin = "serve";
 
   session::LiveSession live(args.options);
   // With --cpu the control thread gets that CPU to itself: this thread, and
@@ -146,29 +217,64 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
     }
     realtime_reported = true;
   };
+  std::size_t dumps_reported = 0;
+  const auto report_dumps = [&live, &dumps_reported] {
+    const std::vector<session::FaultDumpRecord> dumps = live.fault_dumps();
+    for (; dumps_reported < dumps.size(); ++dumps_reported) {
+      const session::FaultDumpRecord& dump = dumps[dumps_reported];
+      if (dump.error.empty()) {
+        std::fprintf(stderr, "serve: fault %s latched: the last cycles are in %s\n",
+                     control::to_string(dump.cause), dump.path.c_str());
+      } else {
+        std::fprintf(stderr, "gearshift: warning: fault %s latched, but its dump failed: %s\n",
+                     control::to_string(dump.cause), dump.error.c_str());
+      }
+    }
+  };
   while (!g_stop_requested.load()) {
     report_realtime();
+    report_dumps();
     if (duration_given && std::chrono::steady_clock::now() - started >= duration) {
       break;
     }
     std::this_thread::sleep_for(kStopPollInterval);
   }
 
-  server.stop();
+  // The motors first: on a signal the control thread has already written
+  // zero torque by itself; stop() makes sure of it (--duration) and joins
+  // it. Only then the dashboard, with a bound on the time it may take.
   live.stop();
+  const bool server_stopped = stop_within(server, kServerStopLimit);
   report_realtime();
+  report_dumps();
   const control::CycleTimingSummary timing = live.timing_summary();
   const session::LiveFrame last = live.latest();
+  const StopFigures stop = stop_figures(live);
+  std::string stop_text;
+  if (stop.signal_number != 0) {
+    stop_text = fmt::format(", zero torque {:.3f} ms after {}", stop.signal_to_zero_torque_s * 1e3,
+                            signal_name(stop.signal_number));
+  }
   std::printf(
-      "serve: stopped after %llu ticks (%.1f s), wake-up latency p99 %.0f us max %.0f us, "
+      "serve: stopped after %llu ticks (%.1f s)%s, wake-up latency p99 %.0f us max %.0f us, "
       "overruns %llu, missed deadlines %llu, fault: %s\n",
-      static_cast<unsigned long long>(live.ticks()), last.time_s, timing.wakeup_latency.p99_us,
-      timing.wakeup_latency.max_us, static_cast<unsigned long long>(timing.overruns),
+      static_cast<unsigned long long>(live.ticks()), last.time_s, stop_text.c_str(),
+      timing.wakeup_latency.p99_us, timing.wakeup_latency.max_us,
+      static_cast<unsigned long long>(timing.overruns),
       static_cast<unsigned long long>(timing.missed_deadlines),
       last.fault != nullptr ? last.fault : "none");
   std::fflush(stdout);
   if (!args.summary_json.empty()) {
-    write_summary_json(args.summary_json, live, last);
+    write_summary_json(args.summary_json, live, last, stop);
+  }
+  if (!server_stopped) {
+    std::fprintf(stderr,
+                 "gearshift: warning: the dashboard server did not close its connections within "
+                 "%lld s after the control loop stopped; exiting without it\n",
+                 static_cast<long long>(kServerStopLimit.count()));
+    std::fflush(stderr);
+    // Its threads still hold the server: leave without running destructors.
+    std::_Exit(kExitOk);
   }
   return kExitOk;
 }
@@ -232,8 +338,16 @@ void add_serve_command(CLI::App& parent, Action& action) {
                   "Overruns in a row that latch overrun_burst; 0: never (tests on a loaded "
                   "machine without real-time scheduling)")
       ->default_str("5");
+  cmd->add_option("--stall-limit", args->options.stall_limit_s,
+                  "A command held longer than this many seconds latches control_stall; 0: never "
+                  "(tests on a loaded machine without real-time scheduling; docs/safety.md)")
+      ->default_str("0.01");
   cmd->add_option("--summary-json", args->summary_json,
                   "Write the run's cycle timing and counts as JSON to this file at the end");
+  cmd->add_option("--fault-dump", args->fault_dump,
+                  "Where the last 512 cycles go when a fault latches (later faults: FILE-2.csv, "
+                  "FILE-3.csv, ...); 'none' for none")
+      ->default_str(kDefaultFaultDump);
 
   cmd->callback([cmd, args, &action]() {
     const bool duration_given = cmd->count("--duration") > 0;

@@ -197,6 +197,11 @@ void add_simulate_command(CLI::App& parent, Action& action) {
   cmd->add_option("--cpu", args->options.realtime_cpu,
                   "Pin the real-time control thread to this CPU (default: any)")
       ->needs(realtime_flag);
+  cmd->add_option("--stall-limit", args->options.stall_limit_s,
+                  "A command held longer than this many seconds latches control_stall; 0: never "
+                  "(docs/safety.md)")
+      ->default_str("0.01")
+      ->needs(realtime_flag);
   cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the summary");
 
   cmd->callback([cmd, args, &action]() {

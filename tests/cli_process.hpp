@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -48,14 +49,12 @@ inline int count_lines(const std::string& text) {
   return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
 }
 
-// Runs `executable args...`, its output kept in `io_dir` (created).
-inline CliResult run_process(const std::string& executable, const std::vector<std::string>& args,
-                             const std::filesystem::path& io_dir, const CliOptions& options = {}) {
-  static int counter = 0;
-  std::filesystem::create_directories(io_dir);
-  const std::filesystem::path out_path = io_dir / ("stdout" + std::to_string(counter) + ".txt");
-  const std::filesystem::path err_path = io_dir / ("stderr" + std::to_string(counter) + ".txt");
-  ++counter;
+// Starts `executable args...` with stdout and stderr in the given files and
+// `environment` on top of this process's; returns the child's pid.
+inline pid_t spawn_process(const std::string& executable, const std::vector<std::string>& args,
+                           const std::filesystem::path& out_path,
+                           const std::filesystem::path& err_path,
+                           const std::vector<std::pair<std::string, std::string>>& environment) {
   std::vector<std::string> storage{executable};
   storage.insert(storage.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -63,10 +62,9 @@ inline CliResult run_process(const std::string& executable, const std::vector<st
     argv.push_back(a.data());
   }
   argv.push_back(nullptr);
-
   const pid_t pid = ::fork();
   if (pid == 0) {
-    for (const auto& [key, value] : options.environment) {
+    for (const auto& [key, value] : environment) {
       ::setenv(key.c_str(), value.c_str(), 1);
     }
     const int out_fd = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -76,6 +74,18 @@ inline CliResult run_process(const std::string& executable, const std::vector<st
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
+  return pid;
+}
+
+// Runs `executable args...`, its output kept in `io_dir` (created).
+inline CliResult run_process(const std::string& executable, const std::vector<std::string>& args,
+                             const std::filesystem::path& io_dir, const CliOptions& options = {}) {
+  static int counter = 0;
+  std::filesystem::create_directories(io_dir);
+  const std::filesystem::path out_path = io_dir / ("stdout" + std::to_string(counter) + ".txt");
+  const std::filesystem::path err_path = io_dir / ("stderr" + std::to_string(counter) + ".txt");
+  ++counter;
+  const pid_t pid = spawn_process(executable, args, out_path, err_path, options.environment);
   if (options.signal_after_s >= 0.0) {
     if (!options.wait_for_log.empty()) {
       const std::filesystem::path partial = options.wait_for_log.string() + ".partial";
@@ -95,5 +105,86 @@ inline CliResult run_process(const std::string& executable, const std::vector<st
   result.err = read_text(err_path);
   return result;
 }
+
+// A child process that runs while the test talks to it (e.g. `serve`):
+// stdout and stderr go to files in `io_dir`; the destructor kills what is
+// still running, so a failing test leaves no process behind.
+class SpawnedProcess {
+ public:
+  SpawnedProcess(const std::string& executable, const std::vector<std::string>& args,
+                 const std::filesystem::path& io_dir)
+      : out_path_(io_dir / "spawned-stdout.txt"), err_path_(io_dir / "spawned-stderr.txt") {
+    std::filesystem::create_directories(io_dir);
+    pid_ = spawn_process(executable, args, out_path_, err_path_, {});
+  }
+  SpawnedProcess(const SpawnedProcess&) = delete;
+  SpawnedProcess& operator=(const SpawnedProcess&) = delete;
+  ~SpawnedProcess() {
+    if (pid_ > 0 && !status_) {
+      ::kill(pid_, SIGKILL);
+      int ignored = 0;
+      ::waitpid(pid_, &ignored, 0);
+    }
+  }
+
+  pid_t pid() const noexcept { return pid_; }
+  std::string out() const { return read_text(out_path_); }
+  std::string err() const { return read_text(err_path_); }
+  void signal(int number) const { ::kill(pid_, number); }
+
+  // The first stdout line that contains `text`, once it is there (empty if
+  // it is not within `limit` or the process ended first).
+  std::string wait_for_line(const std::string& text, std::chrono::milliseconds limit) {
+    const auto give_up = std::chrono::steady_clock::now() + limit;
+    while (std::chrono::steady_clock::now() < give_up) {
+      const std::string output = out();
+      const std::size_t at = output.find(text);
+      if (at != std::string::npos) {
+        const std::size_t begin = output.rfind('\n', at);
+        const std::size_t end = output.find('\n', at);
+        if (end != std::string::npos) {
+          const std::size_t from = begin == std::string::npos ? 0 : begin + 1;
+          return output.substr(from, end - from);
+        }
+      }
+      if (exited()) {
+        return {};
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return {};
+  }
+
+  // The exit status (or 128 + signal) once the process has ended within
+  // `limit`; nothing if it is still running then.
+  std::optional<int> wait(std::chrono::milliseconds limit) {
+    const auto give_up = std::chrono::steady_clock::now() + limit;
+    while (!exited()) {
+      if (std::chrono::steady_clock::now() >= give_up) {
+        return std::nullopt;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return status_;
+  }
+
+ private:
+  bool exited() {
+    if (status_) {
+      return true;
+    }
+    int wait_status = 0;
+    if (::waitpid(pid_, &wait_status, WNOHANG) != pid_) {
+      return false;
+    }
+    status_ = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : 128 + WTERMSIG(wait_status);
+    return true;
+  }
+
+  std::filesystem::path out_path_;
+  std::filesystem::path err_path_;
+  pid_t pid_{-1};
+  std::optional<int> status_;
+};
 
 }  // namespace gearshift::testing_support

@@ -111,16 +111,50 @@ device::IoResult ControlLoop::enable(double time_s) noexcept {
 void ControlLoop::disable() noexcept {
   write_zero();
   envelope_.disarm();
-  if (state() == LifecycleState::Active) {
+  const bool was_active = state() == LifecycleState::Active;
+  if (was_active) {
     state_.store(LifecycleState::Inactive, std::memory_order_release);
   }
   device_.disable();
+  if (was_active) {
+    record_zero_between_cycles();
+  }
 }
 
 void ControlLoop::trip(FaultCause cause) noexcept {
+  const bool newly_faulted = state() != LifecycleState::Fault;
   latch(cause);
-  // Between cycles: the history already ends with the last cycle.
+  if (newly_faulted) {
+    record_zero_between_cycles();
+  }
+  // Between cycles: the history ends with the row of the zero just written
+  // (or with the last cycle when the loop was already in fault).
   history_frozen_.store(true, std::memory_order_release);
+}
+
+void ControlLoop::record_zero_between_cycles() noexcept {
+  if (!ticked_) {
+    return;  // nothing was commanded yet: no row to close
+  }
+  TelemetrySample sample{};
+  sample.tick = next_row_++;
+  sample.time_s = last_tick_time_s_ + period_s_;
+  last_tick_time_s_ = sample.time_s;
+  for (std::size_t i = 0; i < device::kAxisCount; ++i) {
+    sample.raw_counts[i] = reading_.axes[i].raw_counts;
+    sample.joint_angle_rad[i] = reading_.axes[i].angle_rad;
+  }
+  sample.knob_position_m = counters_.last_knob_position_m;
+  sample.fault = static_cast<std::uint8_t>(fault());
+  counters_.last_commanded_force_n = {};
+  // Into the history even when a fault froze it: this row is the fault's end.
+  history_[history_next_] = sample;
+  history_next_ = (history_next_ + 1) % kFaultHistoryCycles;
+  history_count_ = std::min(history_count_ + 1, kFaultHistoryCycles);
+  last_sample_ = sample;
+  if (telemetry_ != nullptr && !telemetry_->try_push(sample)) {
+    ++counters_.telemetry_dropped;
+  }
 }
 
 void ControlLoop::reset(double time_s) noexcept {
@@ -199,6 +233,7 @@ void ControlLoop::latch(FaultCause cause) noexcept {
   envelope_.disarm();
   if (fault() == FaultCause::None) {
     fault_.store(cause, std::memory_order_release);
+    faults_latched_.fetch_add(1, std::memory_order_acq_rel);
   }
   state_.store(LifecycleState::Fault, std::memory_order_release);
 }
@@ -264,9 +299,11 @@ void ControlLoop::tick(double time_s) noexcept {
   take_stability_swap();
 
   TelemetrySample sample{};
-  sample.tick = counters_.ticks;
+  sample.tick = next_row_++;
   sample.time_s = time_s;
   ++counters_.ticks;
+  last_tick_time_s_ = time_s;
+  ticked_ = true;
 
   // read
   const device::IoResult read_result = device_.read(reading_);

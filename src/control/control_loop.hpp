@@ -80,7 +80,7 @@ struct ControlConfig {
 };
 
 struct LoopCounters {
-  std::uint64_t ticks{0};
+  std::uint64_t ticks{0};  // cycles ticked
   std::uint64_t telemetry_dropped{0};
   std::uint64_t missed_readings{0};   // cycles without fresh data (zero torque written)
   std::uint64_t swaps{0};             // renderer swaps completed
@@ -104,13 +104,22 @@ class ControlLoop {
   // the estimators from a fresh read, arm the soft start. Refused in Fault.
   device::IoResult enable(double time_s) noexcept;
   // Active -> Inactive: zero torque, drives off. A Fault stays latched.
+  // Between cycles, on the ticking thread (or while none ticks): when it
+  // ends an Active loop, the zero it wrote is logged as a row of its own
+  // (see trip()).
   void disable() noexcept;
 
   // One control cycle at time_s.
   void tick(double time_s) noexcept;
 
   // Latch a fault from the ticking thread (e.g. the driver's overrun
-  // watchdog, a stop request): zero torque is written at once.
+  // watchdog, a stop request): zero torque is written at once. The zero is
+  // then logged as a telemetry row of its own (the next tick number, the
+  // last cycle's time plus one period, the knob where it was last measured,
+  // no command), also the last row of the fault history, so the log and the
+  // dump end with the stop itself, not with the last command before it.
+  // (The row is numbered as the cycles are, but it is no cycle:
+  // counters().ticks does not count it.)
   void trip(FaultCause cause) noexcept;
   // Explicit reset after a fault: clears the latch, re-primes from the
   // measured position and restarts the soft start (Fault -> Active).
@@ -150,6 +159,12 @@ class ControlLoop {
 
   LifecycleState state() const noexcept { return state_.load(std::memory_order_acquire); }
   FaultCause fault() const noexcept { return fault_.load(std::memory_order_acquire); }
+  // How many times a fault has latched since construction (each latch from a
+  // fault-free loop counts once): another thread can tell a new fault from
+  // the one it has already handled (e.g. written a dump of).
+  std::uint32_t faults_latched() const noexcept {
+    return faults_latched_.load(std::memory_order_acquire);
+  }
   // The cycles up to and including the one that faulted, oldest first; empty
   // unless a fault is latched (the history is frozen then) and no reset is
   // pending. A direct reset() on the ticking thread must not run while
@@ -177,6 +192,8 @@ class ControlLoop {
   void take_stability_swap() noexcept;
   void write_zero() noexcept;
   void latch(FaultCause cause) noexcept;
+  // The row for a zero written between cycles (trip(), disable()).
+  void record_zero_between_cycles() noexcept;
   void remember(const TelemetrySample& sample) noexcept;
 
   device::Device& device_;
@@ -192,6 +209,7 @@ class ControlLoop {
   double period_s_;
   std::atomic<LifecycleState> state_{LifecycleState::Unconfigured};
   std::atomic<FaultCause> fault_{FaultCause::None};
+  std::atomic<std::uint32_t> faults_latched_{0};
   std::atomic<std::uint8_t> pending_request_{kRequestNone};
   std::atomic<std::uint8_t> pending_trip_{0};
   std::atomic<render::Renderer*> pending_renderer_{nullptr};
@@ -201,6 +219,11 @@ class ControlLoop {
   TripleBuffer<SafetyLimits> limits_update_;
   LoopCounters counters_{};
   TelemetrySample last_sample_{};
+  double last_tick_time_s_{0.0};
+  bool ticked_{false};
+  // The telemetry rows' numbers (TelemetrySample::tick): one per cycle, and
+  // one for each zero written between cycles.
+  std::uint64_t next_row_{0};
   device::DeviceReading reading_{};
   // Watchdog state.
   double last_fresh_s_{0.0};

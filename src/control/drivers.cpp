@@ -12,8 +12,9 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-bool stop_requested(const std::atomic<bool>* stop) noexcept {
-  return stop != nullptr && stop->load(std::memory_order_relaxed);
+bool stop_requested(const std::atomic<bool>* stop, const CycleHook* hook) noexcept {
+  return (stop != nullptr && stop->load(std::memory_order_relaxed)) ||
+         (hook != nullptr && hook->stop_requested());
 }
 
 }  // namespace
@@ -24,7 +25,8 @@ RunStats run_simulated_time(ControlLoop& loop, std::uint64_t cycles, CycleHook* 
   const auto wall_start = std::chrono::steady_clock::now();
   const double period = loop.period_s();
   for (std::uint64_t cycle = 0; cycle < cycles; ++cycle) {
-    if (stop_requested(stop)) {
+    if (stop_requested(stop, hook)) {
+      loop.trip(FaultCause::StopRequested);  // zero torque before anything else
       stats.stopped_early = true;
       break;
     }
@@ -51,6 +53,8 @@ WallClockDriver::WallClockDriver(ControlLoop& loop, Clock& clock, CycleHook* hoo
       hook_(hook),
       settings_(settings),
       period_ns_(std::max<Nanoseconds>(1, std::llround(loop.period_s() * 1e9))),
+      stall_limit_ns_(settings.stall_limit_s > 0.0 ? std::llround(settings.stall_limit_s * 1e9)
+                                                   : 0),
       timing_(std::make_unique<CycleTiming>(period_ns_)) {}
 
 RunStats WallClockDriver::run(std::uint64_t cycles, const std::atomic<bool>* stop) {
@@ -62,8 +66,23 @@ RunStats WallClockDriver::run(std::uint64_t cycles, const std::atomic<bool>* sto
   Nanoseconds deadline = start;
   Nanoseconds previous_wake = start;
   std::uint64_t overruns_in_a_row = 0;
+  // The command written at `since` has been held until `now`: past the
+  // limit the loop trips (zero torque first, the cause latched).
+  const auto check_stall = [&](Nanoseconds since, Nanoseconds now) noexcept {
+    const Nanoseconds held = now - since;
+    if (stall_limit_ns_ <= 0 || held <= stall_limit_ns_) {
+      return;
+    }
+    loop_.trip(FaultCause::ControlStall);
+    if (timing.stalls++ == 0) {
+      timing.first_stall_detected_ns = now;
+    }
+    timing.longest_stall_ns = std::max(timing.longest_stall_ns, held);
+  };
   for (std::uint64_t cycle = 0; cycle < cycles; ++cycle) {
-    if (stop_requested(stop)) {
+    if (stop_requested(stop, hook_)) {
+      loop_.trip(FaultCause::StopRequested);  // zero torque before anything else
+      stats.stopped_at_ns = clock_.now();
       stats.stopped_early = true;
       break;
     }
@@ -71,6 +90,7 @@ RunStats WallClockDriver::run(std::uint64_t cycles, const std::atomic<bool>* sto
     // toward `deadline`.
     const Nanoseconds wake = cycle == 0 ? start : clock_.now();
     if (cycle > 0) {
+      check_stall(previous_wake, wake);
       timing.wakeup_latency.record(wake - deadline);
       timing.period.record(wake - previous_wake);
     }
@@ -83,6 +103,7 @@ RunStats WallClockDriver::run(std::uint64_t cycles, const std::atomic<bool>* sto
     }
     ++stats.cycles;
     const Nanoseconds finished = clock_.now();
+    check_stall(wake, finished);
     timing.tick_duration.record(finished - wake);
     if (hook_ != nullptr && hook_->finished()) {
       break;

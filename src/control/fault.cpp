@@ -11,6 +11,7 @@ constexpr std::array kAllCauses{
     FaultCause::StopRequested, FaultCause::DeviceTimeout,    FaultCause::StaleData,
     FaultCause::OverrunBurst,  FaultCause::VelocityLimit,    FaultCause::TorqueLimit,
     FaultCause::EncoderSpike,  FaultCause::WorkspaceLimit,   FaultCause::ExternalFault,
+    FaultCause::ControlStall,
 };
 
 }  // namespace
@@ -47,6 +48,8 @@ const char* to_string(FaultCause cause) noexcept {
       return "workspace_limit";
     case FaultCause::ExternalFault:
       return "external_fault";
+    case FaultCause::ControlStall:
+      return "control_stall";
   }
   return "unknown";
 }

@@ -26,7 +26,11 @@ enum class FaultCause : std::uint8_t {
   EncoderSpike,       // a joint angle jumped further in one cycle than the device can move
   WorkspaceLimit,     // the knob left the configured workspace (plus its margin)
   ExternalFault,      // tripped from outside the tick for another reason (tests, the UI)
+  ControlStall,       // the control thread held one command longer than the stall limit
 };
+
+// The highest cause number (the log's fault column holds 0..this).
+inline constexpr FaultCause kLastFaultCause = FaultCause::ControlStall;
 
 // Stable snake_case name, e.g. "velocity_limit".
 const char* to_string(FaultCause cause) noexcept;

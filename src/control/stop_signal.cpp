@@ -1,11 +1,16 @@
 #include "control/stop_signal.hpp"
 
 #include <csignal>
+#include <ctime>
 
 namespace gearshift::control {
 namespace {
 
 std::atomic<bool>* g_flag = nullptr;
+std::atomic<std::int64_t> g_signal_time_ns{0};
+std::atomic<int> g_signal_number{0};
+static_assert(std::atomic<std::int64_t>::is_always_lock_free, "set from a signal handler");
+static_assert(std::atomic<int>::is_always_lock_free, "set from a signal handler");
 
 extern "C" void on_stop_signal(int signal_number) {
   if (g_flag == nullptr) {
@@ -16,7 +21,12 @@ extern "C" void on_stop_signal(int signal_number) {
     std::signal(signal_number, SIG_DFL);
     return;
   }
-  g_flag->store(true, std::memory_order_relaxed);
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  g_signal_time_ns.store(static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec,
+                         std::memory_order_relaxed);
+  g_signal_number.store(signal_number, std::memory_order_relaxed);
+  g_flag->store(true, std::memory_order_release);
 }
 
 }  // namespace
@@ -30,5 +40,11 @@ void install_stop_signal_handlers(std::atomic<bool>& flag) noexcept {
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
 }
+
+std::int64_t stop_signal_time_ns() noexcept {
+  return g_signal_time_ns.load(std::memory_order_relaxed);
+}
+
+int stop_signal_number() noexcept { return g_signal_number.load(std::memory_order_relaxed); }
 
 }  // namespace gearshift::control

@@ -98,6 +98,9 @@ void CycleTiming::clear() noexcept {
   overruns = 0;
   missed_deadlines = 0;
   longest_overrun_run = 0;
+  stalls = 0;
+  longest_stall_ns = 0;
+  first_stall_detected_ns = 0;
 }
 
 CycleTimingSummary summarize(const CycleTiming& timing) noexcept {
@@ -108,6 +111,9 @@ CycleTimingSummary summarize(const CycleTiming& timing) noexcept {
   s.overruns = timing.overruns;
   s.missed_deadlines = timing.missed_deadlines;
   s.longest_overrun_run = timing.longest_overrun_run;
+  s.stalls = timing.stalls;
+  s.longest_stall_s = static_cast<double>(timing.longest_stall_ns) * 1e-9;
+  s.first_stall_detected_ns = timing.first_stall_detected_ns;
   return s;
 }
 

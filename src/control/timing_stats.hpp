@@ -94,6 +94,10 @@ struct CycleTiming {
   std::uint64_t overruns{0};             // cycles that ended after the next deadline
   std::uint64_t missed_deadlines{0};     // deadlines skipped because of overruns
   std::uint64_t longest_overrun_run{0};  // most overruns in a row
+  // Stalls: a command held longer than the driver's stall limit (drivers.hpp).
+  std::uint64_t stalls{0};
+  Nanoseconds longest_stall_ns{0};         // the longest command hold that was a stall
+  Nanoseconds first_stall_detected_ns{0};  // clock time the first one was seen (0: none)
 
   void clear() noexcept;
 };
@@ -105,6 +109,9 @@ struct CycleTimingSummary {
   std::uint64_t overruns{0};
   std::uint64_t missed_deadlines{0};
   std::uint64_t longest_overrun_run{0};
+  std::uint64_t stalls{0};
+  double longest_stall_s{0.0};
+  Nanoseconds first_stall_detected_ns{0};
 };
 
 CycleTimingSummary summarize(const CycleTiming& timing) noexcept;

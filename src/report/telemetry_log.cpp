@@ -13,8 +13,7 @@
 namespace gearshift::report {
 namespace {
 
-// The highest FaultCause number (ExternalFault, control/fault.hpp).
-constexpr int kLastFaultCause = static_cast<int>(control::FaultCause::ExternalFault);
+constexpr int kLastFaultCause = static_cast<int>(control::kLastFaultCause);
 constexpr double kMaxFlags = 255.0;  // 8 flag bits (docs/telemetry.md)
 
 // The first line that is neither blank nor a '#' comment, with its number

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <filesystem>
 #include <limits>
 #include <mutex>
 #include <stdexcept>
@@ -19,6 +20,7 @@
 #include "core/triple_buffer.hpp"
 #include "gearbox/state_machines.hpp"
 #include "io/device_preset.hpp"
+#include "io/fault_dump.hpp"
 #include "io/gearbox_loader.hpp"
 #include "render/gearbox_renderer.hpp"
 #include "session/simulation_session.hpp"
@@ -54,6 +56,8 @@ constexpr auto kPumpPeriod = std::chrono::milliseconds(5);
 constexpr auto kSwapWait = std::chrono::milliseconds(500);
 // Gearbox changes kept addressable by generation (their gear names).
 constexpr std::size_t kMaxGearboxChanges = 10000;
+// Numbered fault dumps looked for past existing files before one is replaced.
+constexpr std::size_t kMaxFaultDumpNumber = 10000;
 
 // The pointer's spring: a hand holding the knob while the mouse drags it.
 // Assumptions: 5 N/mm pushes through c635's 80 N synchronizer with 16 mm of
@@ -238,6 +242,10 @@ struct LiveSession::Impl {
       s.frames.publish(frame);
     }
     void set_timing(const control::CycleTiming* timing) noexcept { timing_ = timing; }
+    bool stop_requested() const noexcept override {
+      const std::atomic<bool>* signal = impl_.options.stop_signal;
+      return signal != nullptr && signal->load(std::memory_order_acquire);
+    }
 
    private:
     Impl& impl_;
@@ -283,6 +291,7 @@ struct LiveSession::Impl {
   mutable std::deque<std::string> gear_names;
 
   std::atomic<bool> stop_flag{false};
+  std::atomic<bool> control_done{false};  // the control thread has written its last row
   std::atomic<bool> running{false};
   std::thread control_thread;
   std::thread pump_thread;
@@ -290,6 +299,12 @@ struct LiveSession::Impl {
   control::CycleTimingSummary timing_summary{};
   mutable std::mutex realtime_mutex;  // realtime_report: written once by the control thread
   control::RealtimeReport realtime_report{};
+  std::int64_t stopped_at_ns{0};  // written by the control thread before it ends
+  // Fault dumps (pump thread); the latch count of the last fault handled.
+  mutable std::mutex dumps_mutex;
+  std::vector<FaultDumpRecord> dumps;
+  std::uint32_t faults_handled{0};
+  std::size_t dumps_attempted{0};  // numbered paths used or skipped
 
   const char* intern_gear_name(const std::string& name) const {
     const std::lock_guard<std::mutex> lock(names_mutex);
@@ -319,17 +334,96 @@ struct LiveSession::Impl {
     return last_frame;
   }
 
+  // Runs until the control thread has ended (not merely been asked to), so
+  // that its last rows (the zero torque of the stop) reach the trace, and
+  // every fault it latched reaches a dump.
   void pump() {
     control::TelemetryRing& ring = rig->telemetry();
-    while (!stop_flag.load(std::memory_order_acquire)) {
+    while (!control_done.load(std::memory_order_acquire)) {
       drain(ring);
       {
         const std::lock_guard<std::mutex> lock(command_mutex);
         reclaim_locked();
       }
+      dump_new_fault();
       std::this_thread::sleep_for(kPumpPeriod);
     }
     drain(ring);
+    dump_new_fault();
+  }
+
+  // The dump of a fault latched since the last one handled, once the loop
+  // has frozen its history (the cycle after the latch at the latest).
+  void dump_new_fault() {
+    const control::ControlLoop& loop = rig->loop();
+    const std::uint32_t latched = loop.faults_latched();
+    if (latched == faults_handled || fault_dump_path_for(0).empty()) {
+      return;
+    }
+    const control::FaultCause cause = loop.fault();
+    if (cause == control::FaultCause::None || cause == control::FaultCause::StopRequested) {
+      // Reset before the pump saw it (its history is gone), or the stop
+      // that ends the session: nothing to dump.
+      faults_handled = latched;
+      return;
+    }
+    const std::vector<control::TelemetrySample> history = loop.fault_history();
+    if (history.empty()) {
+      return;  // not frozen yet, or a reset is on its way: look again
+    }
+    faults_handled = latched;
+    FaultDumpRecord record;
+    record.cause = cause;
+    const std::shared_ptr<const gearbox::GearboxProfile> profile = current_profile();
+    try {
+      record.path = next_fault_dump_path();
+      io::write_fault_dump(record.path, cause, history,
+                           {{"origin", options.fault_dump_origin},
+                            {"device", model.name},
+                            {"gearbox", profile ? profile->name : std::string("none")},
+                            {"seed", std::to_string(options.seed)},
+                            {"control_rate_hz", std::to_string(rate_hz)}});
+    } catch (const std::exception& error) {
+      record.error = error.what();
+    }
+    const std::lock_guard<std::mutex> lock(dumps_mutex);
+    dumps.push_back(std::move(record));
+  }
+
+  // The n-th dump's path (0: the one given; n >= 1: FILE-(n+1).EXT).
+  std::string fault_dump_path_for(std::size_t n) const {
+    const std::string& path = options.fault_dump_path;
+    if (n == 0 || path.empty()) {
+      return path;
+    }
+    const std::filesystem::path given(path);
+    std::filesystem::path numbered = given;
+    numbered.replace_filename(given.stem().string() + "-" + std::to_string(n + 1) +
+                              given.extension().string());
+    return numbered.string();
+  }
+
+  // The first dump goes to the path given; each later one to the next
+  // numbered path that is free (or any, with replace_fault_dumps).
+  std::string next_fault_dump_path() {
+    std::size_t n = dumps_attempted++;
+    if (n == 0) {
+      return fault_dump_path_for(0);
+    }
+    std::string path = fault_dump_path_for(n);
+    std::error_code ignored;
+    while (!options.replace_fault_dumps && std::filesystem::exists(path, ignored) &&
+           n < kMaxFaultDumpNumber) {
+      n = dumps_attempted++;
+      path = fault_dump_path_for(n);
+    }
+    return path;
+  }
+
+  std::shared_ptr<const gearbox::GearboxProfile> current_profile() const {
+    const std::uint32_t generation = newest_frame().generation;
+    const std::lock_guard<std::mutex> lock(profiles_mutex);
+    return profiles[std::min<std::size_t>(generation, profiles.size() - 1)];
   }
 
   void drain(control::TelemetryRing& ring) {
@@ -364,15 +458,19 @@ struct LiveSession::Impl {
     control::SteadyClock clock;
     control::DriverSettings settings{};
     settings.max_consecutive_overruns = options.max_consecutive_overruns;
+    settings.stall_limit_s = options.stall_limit_s;
     control::WallClockDriver driver(rig->loop(), clock, &hook, settings);
     hook.set_timing(&driver.timing());
     if (options.enable_on_start) {
       rig->loop().enable(0.0);
     }
     stats = driver.run(std::numeric_limits<std::uint64_t>::max(), &stop_flag);
-    // Zero torque on the way out, from the thread that ticks.
+    // The driver wrote zero torque as it saw the stop; now the drives go
+    // off, from the thread that ticks.
     rig->loop().disable();
+    stopped_at_ns = stats.stopped_at_ns;
     timing_summary = stats.timing;
+    control_done.store(true, std::memory_order_release);
   }
 };
 
@@ -382,6 +480,7 @@ LiveSession::LiveSession(const LiveOptions& options) : impl_(std::make_unique<Im
   s.model = io::load_device_preset(options.device.empty() ? std::string(io::kDefaultDevicePreset)
                                                           : options.device);
   s.rate_hz = resolve_control_rate(s.model, options.rate_hz);
+  check_stall_limit(options.stall_limit_s, s.rate_hz);
   s.workspace = knob_workspace(s.model);
   s.realtime_settings.priority = options.realtime_priority;
   s.realtime_settings.cpu = options.realtime_cpu;
@@ -425,6 +524,7 @@ void LiveSession::start() {
     return;
   }
   s.stop_flag.store(false);
+  s.control_done.store(false);
   s.control_thread = std::thread([&s] { s.run_control(); });
   s.pump_thread = std::thread([&s] { s.pump(); });
 }
@@ -450,6 +550,13 @@ bool LiveSession::running() const noexcept { return impl_->running.load(); }
 control::CycleTimingSummary LiveSession::timing_summary() const { return impl_->timing_summary; }
 
 std::uint64_t LiveSession::ticks() const noexcept { return impl_->stats.cycles; }
+
+std::int64_t LiveSession::stopped_at_ns() const noexcept { return impl_->stopped_at_ns; }
+
+std::vector<FaultDumpRecord> LiveSession::fault_dumps() const {
+  const std::lock_guard<std::mutex> lock(impl_->dumps_mutex);
+  return impl_->dumps;
+}
 
 control::RealtimeReport LiveSession::realtime_report() const {
   const std::lock_guard<std::mutex> lock(impl_->realtime_mutex);
@@ -538,10 +645,7 @@ std::vector<TracePoint> LiveSession::trace_since(std::uint64_t since_tick,
 }
 
 std::shared_ptr<const gearbox::GearboxProfile> LiveSession::gearbox() const {
-  const Impl& s = *impl_;
-  const std::uint32_t generation = s.newest_frame().generation;
-  const std::lock_guard<std::mutex> lock(s.profiles_mutex);
-  return s.profiles[std::min<std::size_t>(generation, s.profiles.size() - 1)];
+  return impl_->current_profile();
 }
 
 std::string LiveSession::stability() const {

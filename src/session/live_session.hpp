@@ -154,8 +154,32 @@ struct LiveOptions {
   // 0: never. Tests on a loaded machine without real-time scheduling turn it
   // off: an ordinary thread there misses whole bursts of deadlines.
   int max_consecutive_overruns{5};
+  // A command held longer than this latches ControlStall (control/drivers.hpp);
+  // 0: never (the same tests; session::check_stall_limit says what is valid).
+  double stall_limit_s{0.010};
   // Enable the drives (soft start) as soon as the loop runs.
   bool enable_on_start{true};
+  // A flag the control thread checks at the top of every cycle besides its
+  // own (e.g. the process's Ctrl-C/SIGTERM flag, control/stop_signal.hpp):
+  // set, the thread writes zero torque at once, disables the drives and ends
+  // its run, without waiting for stop() or for any other thread. May be null.
+  const std::atomic<bool>* stop_signal{nullptr};
+  // Every fault latched while the session runs leaves a dump of its last
+  // cycles here (io/fault_dump.hpp), written by the pump thread: the first
+  // at this path, later ones numbered (FILE-2.csv, FILE-3.csv, ...). A
+  // numbered file that exists already is skipped unless replace_fault_dumps.
+  // The stop that ends the session (StopRequested) leaves none. Empty: none.
+  std::string fault_dump_path;
+  bool replace_fault_dumps{false};
+  // Copied into each dump's header (e.g. "serve").
+  std::string fault_dump_origin{"live session"};
+};
+
+// A fault dump the session wrote (or failed to write: `error` says why).
+struct FaultDumpRecord {
+  std::string path;
+  control::FaultCause cause{control::FaultCause::None};
+  std::string error;  // empty: written
 };
 
 class LiveSession final : public LiveControl {
@@ -177,6 +201,12 @@ class LiveSession final : public LiveControl {
   // What the control thread obtained of its real-time settings (after start()
   // has returned and the thread has set itself up; complete after stop()).
   control::RealtimeReport realtime_report() const;
+  // After stop(): when the control thread wrote the zero torque of the stop
+  // that ended its run, on CLOCK_MONOTONIC (control::SteadyClock); 0 when
+  // the run did not end on a stop request.
+  std::int64_t stopped_at_ns() const noexcept;
+  // The fault dumps written so far (any thread), in order.
+  std::vector<FaultDumpRecord> fault_dumps() const;
 
   LiveInfo info() const override;
   LiveFrame latest() const override;

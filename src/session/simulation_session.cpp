@@ -8,6 +8,7 @@
 #include <mutex>
 #include <thread>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "control/drivers.hpp"
@@ -434,6 +435,20 @@ void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
   io::check_gearbox_fits_workspace(profile, reach.x, reach.y);
 }
 
+void check_stall_limit(double limit_s, double rate_hz) {
+  constexpr double kMaxStallLimitS = 10.0;
+  const double shortest_s = 2.0 / rate_hz;
+  if (limit_s == 0.0) {
+    return;
+  }
+  if (!std::isfinite(limit_s) || limit_s < shortest_s || limit_s > kMaxStallLimitS) {
+    throw InputError("--stall-limit",
+                     fmt::format("expected 0 (never) or a time in [{:g}, {:g}] s (two periods at "
+                                 "{:g} Hz up to {:g} s), got {:g}",
+                                 shortest_s, kMaxStallLimitS, rate_hz, kMaxStallLimitS, limit_s));
+  }
+}
+
 SimulationResult run_simulation(const SimulationOptions& options, const std::atomic<bool>* stop) {
   const sim::LeverModel model = io::load_device_preset(
       options.device.empty() ? std::string(io::kDefaultDevicePreset) : options.device);
@@ -448,6 +463,7 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   realtime_settings.cpu = options.realtime_cpu;
   if (options.realtime) {
     control::validate(realtime_settings);  // before anything is written
+    check_stall_limit(options.stall_limit_s, rate_hz);
   }
 
   std::optional<gearbox::GearboxProfile> profile;
@@ -513,7 +529,9 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   control::RunStats stats{};
   if (options.realtime) {
     control::SteadyClock clock;
-    control::WallClockDriver driver(rig.loop(), clock, &hook);
+    control::DriverSettings driver_settings{};
+    driver_settings.stall_limit_s = options.stall_limit_s;
+    control::WallClockDriver driver(rig.loop(), clock, &hook, driver_settings);
     // The driver runs on a thread made real-time; what it could not get is
     // said once, from this thread, while the loop runs.
     result.realtime_report = control::run_on_realtime_thread(
@@ -527,10 +545,8 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   } else {
     stats = control::run_simulated_time(rig.loop(), cycles, &hook, stop);
   }
-  // Torque to zero on every exit path, then flush the log.
-  if (stats.stopped_early) {
-    rig.loop().trip(control::FaultCause::StopRequested);
-  }
+  // Torque to zero on every exit path (a stop request was latched by the
+  // driver as it saw it), then flush the log.
   rig.loop().disable();
   if (logger) {
     if (!logger->stop()) {
@@ -590,7 +606,9 @@ nlohmann::json to_json(const control::CycleTimingSummary& t) {
   return {{"wakeup_latency", histogram_json(t.wakeup_latency)},
           {"tick_duration", histogram_json(t.tick_duration)},
           {"period", histogram_json(t.period)},
-          {"longest_overrun_run", t.longest_overrun_run}};
+          {"longest_overrun_run", t.longest_overrun_run},
+          {"stalls", t.stalls},
+          {"longest_stall_s", t.longest_stall_s}};
 }
 
 nlohmann::json to_json(const control::RealtimeReport& r) {

@@ -14,6 +14,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "control/control_loop.hpp"
+#include "control/drivers.hpp"
 #include "control/realtime.hpp"
 #include "control/telemetry.hpp"
 #include "control/timing_stats.hpp"
@@ -47,6 +48,9 @@ struct SimulationOptions {
   // CPU it is pinned to (-1: any); control/realtime.hpp.
   int realtime_priority{80};
   int realtime_cpu{-1};
+  // With realtime: a command held longer than this latches ControlStall
+  // (control/drivers.hpp); 0: never. check_stall_limit() says what is valid.
+  double stall_limit_s{control::DriverSettings{}.stall_limit_s};
   std::string gearbox;  // profile name or TOML path; empty = spring-wall demo renderer
   // Stability method per knob axis (stability/method_factory.hpp grammar),
   // or "auto": tdpa when a gearbox is rendered (its walls and end stops,
@@ -88,6 +92,11 @@ double resolve_control_rate(const sim::LeverModel& model, std::optional<double> 
 // engagement}: knob-equivalent damping b / R^2 and resolution R * dtheta.
 std::array<stability::AxisContext, 2> stability_axis_contexts(
     const device::DeviceCapabilities& caps, double rate_hz);
+
+// InputError("--stall-limit", ...) unless `limit_s` is 0 (never) or in
+// [2 periods, 10 s]: shorter than two periods would trip on an ordinary
+// wake-up, and a stall of seconds is no protection.
+void check_stall_limit(double limit_s, double rate_hz);
 
 // The representative session `make demo` runs: a shift sequence through the
 // generic H, a press into the virtual wall, and an engagement sweep.

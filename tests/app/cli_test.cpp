@@ -23,6 +23,7 @@
 #include "cli_process.hpp"
 #include "control/fault.hpp"
 #include "core/statistics.hpp"
+#include "io/csv_table.hpp"
 #include "io/fault_dump.hpp"
 #include "io/recording.hpp"
 #include "source_tree.hpp"
@@ -350,13 +351,27 @@ TEST(Cli, SigintStopsWithZeroTorqueAndAFlushedLog) {
   EXPECT_FALSE(fs::exists(log.string() + ".partial"));
   EXPECT_NE(r.out.find("\"stopped_early\": true"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("stop_requested"), std::string::npos) << r.out;
-  // Every tick that ran is in the log (header + one row per tick).
+  // Every tick that ran is in the log (header + one row per tick), and after
+  // them the row of the stop: zero torque, fault stop_requested.
   const std::string text = slurp(log);
   const auto ticks_at = r.out.find("\"ticks\": ");
   ASSERT_NE(ticks_at, std::string::npos);
   const long ticks = std::strtol(r.out.c_str() + ticks_at + 9, nullptr, 10);
   EXPECT_GT(ticks, 100);
-  EXPECT_EQ(line_count(text), ticks + 1);
+  EXPECT_EQ(line_count(text), ticks + 2);
+  const gearshift::io::CsvTable table = gearshift::io::read_numeric_csv(log.string());
+  const auto column = [&table](const char* name) {
+    const auto it = std::find(table.header.begin(), table.header.end(), name);
+    return static_cast<std::size_t>(it - table.header.begin());
+  };
+  ASSERT_LT(column("flags"), table.header.size());
+  const std::size_t last = table.rows() - 1;
+  EXPECT_EQ(table.columns[column("tick")][last], static_cast<double>(ticks));
+  EXPECT_EQ(table.columns[column("joint_torque_1_nm")][last], 0.0);
+  EXPECT_EQ(table.columns[column("joint_torque_2_nm")][last], 0.0);
+  EXPECT_EQ(table.columns[column("fault")][last],
+            static_cast<double>(gearshift::control::FaultCause::StopRequested));
+  EXPECT_EQ(table.columns[column("fault")][last - 1], 0.0);  // the last cycle ran unfaulted
 }
 
 TEST(Cli, SigtermStopsWithZeroTorqueAFlushedLogAndAFaultDumpThatParses) {

@@ -84,8 +84,10 @@ const clientPointOf = (p, selM, engM) => p.evaluate(([sel, eng]) => {
 
 // Without real-time scheduling on a loaded machine (a shared CI runner, the
 // browser itself starting up) the wall-clock driver can miss five deadlines in
-// a row and latch overrun_burst (control/drivers.hpp). lib/serve.mjs starts
-// the session with --overrun-limit 0, so that cannot happen here; should it
+// a row and latch overrun_burst, or be held off its CPU past the 10 ms stall
+// limit and latch control_stall (control/drivers.hpp). lib/serve.mjs starts
+// the session with --overrun-limit 0 --stall-limit 0 (these tests are about
+// the page, not the machine's timing), so that cannot happen here; should it
 // ever, a test says so in a diagnostic, resets it through the API and tries
 // again. Any other fault fails the test.
 const TIMING_FAULT = 'overrun_burst';

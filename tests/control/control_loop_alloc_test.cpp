@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "control/control_loop.hpp"
+#include "control/drivers.hpp"
 #include "control/fake_device.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
@@ -193,16 +194,27 @@ TEST(TickAllocation, ImpulseTimedSynchronizerAllocatesNothing) {
   run_gearbox_rig_without_allocating(profile);
 }
 
-TEST(TickAllocation, FaultPathAllocatesNothing) {
+// A loop on the fake device with a scripted force, logging into a ring.
+struct FakeLoop {
   testing_support::FakeDevice device;
   testing_support::ScriptedRenderer renderer;
   stability::NoStabilityFilter stability;
   estimation::BackwardDifference e1;
   estimation::BackwardDifference e2;
   control::TelemetryRing ring;
-  control::ControlConfig config{};
-  config.limits.max_joint_torque_nm = {10.0, 10.0};
-  control::ControlLoop loop(device, renderer, stability, {&e1, &e2}, config, &ring);
+  control::ControlLoop loop{device, renderer, stability, {&e1, &e2}, config(), &ring};
+
+  static control::ControlConfig config() {
+    control::ControlConfig c{};
+    c.limits.max_joint_torque_nm = {10.0, 10.0};
+    return c;
+  }
+};
+
+TEST(TickAllocation, FaultPathAllocatesNothing) {
+  FakeLoop fake;
+  control::ControlLoop& loop = fake.loop;
+  testing_support::ScriptedRenderer& renderer = fake.renderer;
   ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
   long allocations = 0;
   {
@@ -215,6 +227,40 @@ TEST(TickAllocation, FaultPathAllocatesNothing) {
     allocations = counter.count();
   }
   EXPECT_EQ(loop.fault(), control::FaultCause::NonFiniteCommand);
+  EXPECT_EQ(allocations, 0);
+}
+
+// The wall-clock driver's own work between ticks: a stall found on waking
+// (the trip, its zero and the row that records it), the overrun skip, and a
+// stop from the hook with its trip.
+TEST(TickAllocation, AStallAndAStopOnTheWallClockAllocateNothing) {
+  FakeLoop fake;
+  fake.renderer.force = {0.0, 20.0};
+  control::ControlLoop& loop = fake.loop;
+  testing_support::StallingClock clock(50, 300'000'000);
+  class StopAfter final : public control::CycleHook {
+   public:
+    void after_cycle(std::uint64_t cycle, double /*time_s*/) noexcept override {
+      stop_ = cycle == 150;
+    }
+    bool stop_requested() const noexcept override { return stop_; }
+
+   private:
+    bool stop_{false};
+  } hook;
+  control::WallClockDriver driver(loop, clock, &hook);  // its histograms allocated here
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  long allocations = 0;
+  control::RunStats stats{};
+  {
+    const CountAllocations counter;
+    stats = driver.run(1000, nullptr);
+    loop.disable();
+    allocations = counter.count();
+  }
+  EXPECT_EQ(driver.timing().stalls, 1U);
+  EXPECT_TRUE(stats.stopped_early);
+  EXPECT_EQ(loop.fault(), control::FaultCause::ControlStall);
   EXPECT_EQ(allocations, 0);
 }
 
@@ -233,6 +279,7 @@ TEST(TickAllocation, LiveSessionRunningAShiftAllocatesNothingOnAnyThread) {
   // Sanitizer builds on a loaded 2-core runner miss deadline bursts on an
   // ordinary thread: no overrun_burst latch in these tests.
   options.max_consecutive_overruns = 0;
+  options.stall_limit_s = 0.0;
   gearshift::session::LiveSession live(options);
   live.start();
   std::this_thread::sleep_for(std::chrono::milliseconds(400));  // soft start done

@@ -252,6 +252,95 @@ TEST_F(LoopFixture, TorqueCommandsAreDeadUnlessActive) {
   EXPECT_EQ(loop.enable(0.007), device::IoResult::Rejected);
 }
 
+// The newest sample in the ring (draining it).
+TelemetrySample last_logged(TelemetryRing& ring) {
+  TelemetrySample sample{};
+  TelemetrySample newest{};
+  while (ring.try_pop(sample)) {
+    newest = sample;
+  }
+  return newest;
+}
+
+TEST_F(LoopFixture, ATripBetweenCyclesEndsTheLogAndTheDumpWithTheZeroItWrote) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {0.0, 20.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  for (int i = 0; i < 20; ++i) {
+    loop.tick(0.001 * i);
+  }
+  const TelemetrySample before = last_logged(ring);
+  ASSERT_GT(std::abs(before.commanded_force_n.y), 1.0);  // force was on
+  loop.trip(FaultCause::StopRequested);
+  EXPECT_TRUE(is_zero(device.last_write()));
+
+  const TelemetrySample stop = last_logged(ring);
+  EXPECT_EQ(stop.tick, before.tick + 1);
+  EXPECT_DOUBLE_EQ(stop.time_s, before.time_s + 0.001);
+  EXPECT_EQ(stop.commanded_force_n.x, 0.0);
+  EXPECT_EQ(stop.commanded_force_n.y, 0.0);
+  EXPECT_EQ(stop.joint_torque_nm[0], 0.0);
+  EXPECT_EQ(stop.joint_torque_nm[1], 0.0);
+  EXPECT_EQ(stop.fault, static_cast<std::uint8_t>(FaultCause::StopRequested));
+  EXPECT_EQ(stop.knob_position_m.y, before.knob_position_m.y);
+  EXPECT_EQ(loop.counters().ticks, 20U);  // the row is numbered, but it is no cycle
+
+  const std::vector<TelemetrySample> history = loop.fault_history();
+  ASSERT_EQ(history.size(), 21U);
+  EXPECT_EQ(history.back().tick, stop.tick);
+  EXPECT_EQ(history.back().joint_torque_nm[1], 0.0);
+  EXPECT_EQ(history[history.size() - 2].tick, before.tick);
+
+  // A second trip of a faulted loop writes zero again but adds no row.
+  loop.trip(FaultCause::ExternalFault);
+  EXPECT_EQ(loop.fault(), FaultCause::StopRequested);
+  TelemetrySample none{};
+  EXPECT_FALSE(ring.try_pop(none));
+  EXPECT_EQ(loop.fault_history().size(), 21U);
+}
+
+TEST_F(LoopFixture, DisablingAnActiveLoopLogsTheZeroItWroteAndTheNextTickFollowsIt) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {0.0, 20.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  for (int i = 0; i < 10; ++i) {
+    loop.tick(0.001 * i);
+  }
+  loop.disable();
+  const TelemetrySample stop = last_logged(ring);
+  EXPECT_EQ(stop.tick, 10U);
+  EXPECT_EQ(stop.joint_torque_nm[1], 0.0);
+  EXPECT_EQ(stop.fault, 0U);
+  loop.disable();  // already inactive: nothing to log
+  TelemetrySample none{};
+  EXPECT_FALSE(ring.try_pop(none));
+  loop.tick(0.011);
+  EXPECT_EQ(last_logged(ring).tick, 11U);  // tick numbers keep growing
+}
+
+TEST_F(LoopFixture, ATripBeforeAnyCycleWritesZeroAndLogsNothing) {
+  ControlLoop loop = make(config(0.0));
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  loop.trip(FaultCause::StopRequested);
+  EXPECT_TRUE(is_zero(device.last_write()));
+  TelemetrySample none{};
+  EXPECT_FALSE(ring.try_pop(none));
+}
+
+TEST_F(LoopFixture, EveryLatchIsCountedOnceSoAnotherThreadCanTellANewFault) {
+  ControlLoop loop = make(config(0.0));
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  loop.tick(0.0);
+  EXPECT_EQ(loop.faults_latched(), 0U);
+  loop.trip(FaultCause::ExternalFault);
+  loop.trip(FaultCause::ExternalFault);  // already latched
+  EXPECT_EQ(loop.faults_latched(), 1U);
+  loop.reset(0.001);
+  loop.tick(0.002);
+  loop.trip(FaultCause::ExternalFault);
+  EXPECT_EQ(loop.faults_latched(), 2U);
+}
+
 TEST_F(LoopFixture, AnInvalidConfigurationStaysUnconfigured) {
   ControlConfig c = config(0.0);
   c.limits.max_joint_torque_nm = {40.0, std::numeric_limits<double>::quiet_NaN()};

@@ -14,6 +14,7 @@ namespace {
 
 using testing_support::FakeDevice;
 using testing_support::ScriptedRenderer;
+using testing_support::StallingClock;
 
 constexpr Nanoseconds kPeriodNs = 1'000'000;  // 1 kHz
 
@@ -325,6 +326,143 @@ TEST_F(ActiveDriverFixture, AZeroOverrunLimitNeverTrips) {
   EXPECT_EQ(stats.overruns, 30U);
   EXPECT_EQ(loop.fault(), FaultCause::None);
   EXPECT_EQ(loop.state(), LifecycleState::Active);
+}
+
+// Notes how many commands the device had received after every cycle, and
+// when the cycle started.
+class WriteCountingHook final : public CycleHook {
+ public:
+  explicit WriteCountingHook(const FakeDevice& device) : device_(device) {
+    writes_after_cycle.reserve(1000);
+  }
+  void after_cycle(std::uint64_t /*cycle*/, double /*time_s*/) noexcept override {
+    writes_after_cycle.push_back(device_.writes.size());
+  }
+  std::vector<std::size_t> writes_after_cycle;
+
+ private:
+  const FakeDevice& device_;
+};
+
+TEST_F(ActiveDriverFixture, AThreadThatWakesHalfASecondLateTripsControlStallBeforeItsTick) {
+  // The sleep after cycle 20 ends 0.5 s late: one overrun to the old driver.
+  StallingClock clock(20, 500'000'000);
+  WriteCountingHook hook(device);
+  WallClockDriver driver(loop, clock, &hook);
+  const RunStats stats = driver.run(60, nullptr);
+
+  EXPECT_EQ(loop.fault(), FaultCause::ControlStall);
+  EXPECT_EQ(driver.timing().stalls, 1U);
+  EXPECT_EQ(driver.timing().longest_stall_ns, 500'000'000 + kPeriodNs);
+  EXPECT_EQ(driver.timing().first_stall_detected_ns, 21 * kPeriodNs + 500'000'000);
+  EXPECT_EQ(stats.cycles, 60U);  // the driver keeps running, writing zero
+  // Cycle 20 commanded force; the first write after the stall is the trip's
+  // zero, written before cycle 21's tick, and nothing else follows.
+  const std::size_t before_stall = hook.writes_after_cycle[20];
+  EXPECT_FALSE(is_zero(device.writes[before_stall - 1]));
+  ASSERT_GT(device.writes.size(), before_stall + 1);
+  for (std::size_t i = before_stall; i < device.writes.size(); ++i) {
+    EXPECT_TRUE(is_zero(device.writes[i])) << i;
+  }
+}
+
+TEST_F(ActiveDriverFixture, ACycleWhoseWorkStallsTripsControlStallRightAfterIt) {
+  FakeClock clock(0);
+  // Cycle 30's work takes 2 s (a page fault, a blocked call in a hook).
+  class StallInCycle final : public CycleHook {
+   public:
+    StallInCycle(FakeClock& clock, const FakeDevice& device) : clock_(clock), device_(device) {}
+    void after_cycle(std::uint64_t cycle, double /*time_s*/) noexcept override {
+      if (cycle == 30) {
+        clock_.advance(2'000'000'000);
+      }
+      writes_after_cycle.push_back(device_.writes.size());
+    }
+    std::vector<std::size_t> writes_after_cycle;
+
+   private:
+    FakeClock& clock_;
+    const FakeDevice& device_;
+  } hook(clock, device);
+  WallClockDriver driver(loop, clock, &hook);
+  driver.run(40, nullptr);
+
+  EXPECT_EQ(loop.fault(), FaultCause::ControlStall);
+  const std::size_t after_stall = hook.writes_after_cycle[30];
+  ASSERT_GT(device.writes.size(), after_stall);
+  EXPECT_TRUE(is_zero(device.writes[after_stall]));  // the trip, before cycle 31
+  for (std::size_t i = after_stall; i < device.writes.size(); ++i) {
+    EXPECT_TRUE(is_zero(device.writes[i])) << i;
+  }
+}
+
+TEST_F(ActiveDriverFixture, AWakeUpLateByLessThanTheStallLimitIsAnOverrunNotAStall) {
+  // 8 ms late: the command was held 9 ms, under the 10 ms limit.
+  StallingClock clock(20, 8 * kPeriodNs);
+  WriteCountingHook hook(device);
+  WallClockDriver driver(loop, clock, &hook);
+  driver.run(60, nullptr);
+  EXPECT_EQ(loop.fault(), FaultCause::None);
+  EXPECT_EQ(driver.timing().stalls, 0U);
+  EXPECT_EQ(driver.timing().overruns, 1U);  // its cycle ended past the next deadline
+  EXPECT_FALSE(is_zero(device.writes.back()));
+}
+
+TEST_F(ActiveDriverFixture, AZeroStallLimitNeverTrips) {
+  StallingClock clock(20, 500'000'000);
+  WriteCountingHook hook(device);
+  DriverSettings settings{};
+  settings.stall_limit_s = 0.0;
+  WallClockDriver driver(loop, clock, &hook, settings);
+  driver.run(60, nullptr);
+  EXPECT_EQ(loop.fault(), FaultCause::None);
+  EXPECT_FALSE(is_zero(device.writes.back()));
+}
+
+TEST_F(ActiveDriverFixture, AStopFromTheHookWritesZeroBeforeAnythingElseAndLatchesTheStop) {
+  FakeClock clock(0);
+  class StopSignalAfter final : public CycleHook {
+   public:
+    explicit StopSignalAfter(const FakeDevice& device) : device_(device) {}
+    void after_cycle(std::uint64_t cycle, double /*time_s*/) noexcept override {
+      signalled_ = cycle == 25;
+      writes = device_.writes.size();
+    }
+    bool stop_requested() const noexcept override { return signalled_; }
+    std::size_t writes{0};
+
+   private:
+    const FakeDevice& device_;
+    bool signalled_{false};
+  } hook(device);
+  WallClockDriver driver(loop, clock, &hook);
+  const RunStats stats = driver.run(1000, nullptr);
+  EXPECT_TRUE(stats.stopped_early);
+  EXPECT_EQ(stats.cycles, 26U);
+  EXPECT_EQ(loop.fault(), FaultCause::StopRequested);
+  EXPECT_EQ(stats.stopped_at_ns, 26 * kPeriodNs);    // at the wake-up that saw it
+  ASSERT_EQ(device.writes.size(), hook.writes + 1);  // one write after the last cycle
+  EXPECT_FALSE(is_zero(device.writes[hook.writes - 1]));
+  EXPECT_TRUE(is_zero(device.writes.back()));
+}
+
+TEST_F(ActiveDriverFixture, AStopInSimulatedTimeLatchesTheStopWithZeroTorque) {
+  std::atomic<bool> stop{false};
+  class StopAfter final : public CycleHook {
+   public:
+    explicit StopAfter(std::atomic<bool>& flag) : flag_(flag) {}
+    void after_cycle(std::uint64_t cycle, double /*time_s*/) noexcept override {
+      if (cycle == 10) {
+        flag_.store(true);
+      }
+    }
+
+   private:
+    std::atomic<bool>& flag_;
+  } hook(stop);
+  run_simulated_time(loop, 100, &hook, &stop);
+  EXPECT_EQ(loop.fault(), FaultCause::StopRequested);
+  EXPECT_TRUE(is_zero(device.writes.back()));
 }
 
 }  // namespace

@@ -2,9 +2,11 @@
 // and records every command written.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
+#include "control/clock.hpp"
 #include "device/device.hpp"
 #include "render/renderer.hpp"
 
@@ -81,6 +83,25 @@ class ScriptedRenderer final : public render::Renderer {
   Vec2 force{};
   render::KnobState last_knob{};
   int calls{0};
+};
+
+// A fake clock whose n-th sleep wakes `late_ns` after its deadline: the
+// thread could not run for that long (preempted, swapped out, stopped).
+class StallingClock final : public control::Clock {
+ public:
+  StallingClock(std::uint64_t stalling_sleep, control::Nanoseconds late_ns)
+      : stalling_sleep_(stalling_sleep), late_ns_(late_ns) {}
+  control::Nanoseconds now() noexcept override { return now_; }
+  void sleep_until(control::Nanoseconds deadline) noexcept override {
+    now_ = std::max(now_, deadline) + (sleeps_++ == stalling_sleep_ ? late_ns_ : 0);
+  }
+  void advance(control::Nanoseconds dt) noexcept { now_ += dt; }
+
+ private:
+  std::uint64_t stalling_sleep_;
+  control::Nanoseconds late_ns_;
+  control::Nanoseconds now_{0};
+  std::uint64_t sleeps_{0};
 };
 
 }  // namespace gearshift::testing_support

@@ -282,7 +282,7 @@ TEST(SafetyEnvelope, CommandIsJacobianTransposeOfForcePlusGravityTorque) {
 
 TEST(FaultCause, EveryCauseHasADistinctPrintableNameThatParsesBack) {
   std::set<std::string> names;
-  for (int i = 0; i <= static_cast<int>(FaultCause::ExternalFault); ++i) {
+  for (int i = 0; i <= static_cast<int>(kLastFaultCause); ++i) {
     const auto cause = static_cast<FaultCause>(i);
     const std::string name = to_string(cause);
     EXPECT_NE(name, "unknown");

@@ -17,6 +17,8 @@
 #include <unistd.h>
 
 #include "control/control_loop.hpp"
+#include "control/drivers.hpp"
+#include "control/fake_device.hpp"
 #include "device/fault_injector.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
@@ -125,6 +127,16 @@ ssize_t read(int fd, void* buffer, size_t count) {
 namespace gearshift {
 namespace {
 
+// The closed loop these tests watch: the firm grip shifting C635 under TDPA,
+// ripple compensated from the plant's own map (no calibration run).
+session::SimulationOptions firm_tdpa_options() {
+  session::SimulationOptions options{};
+  options.grip = "firm";
+  options.stability = "tdpa";
+  options.ripple_compensation = "model";
+  return options;
+}
+
 TEST(TickBlocking, TheWatchSeesAMutexLockAndASleep) {
   if (GEARSHIFT_UNDER_TSAN) {
     GTEST_SKIP() << "ThreadSanitizer intercepts these calls itself";
@@ -145,10 +157,7 @@ TEST(TickBlocking, ClosedLoopCyclesWithTheEnvelopeFaultsResetsAndASwapMakeNoBloc
   if (GEARSHIFT_UNDER_TSAN) {
     GTEST_SKIP() << "ThreadSanitizer intercepts these calls itself";
   }
-  session::SimulationOptions options{};
-  options.grip = "firm";
-  options.stability = "tdpa";
-  options.ripple_compensation = "model";
+  const session::SimulationOptions options = firm_tdpa_options();
   const sim::LeverModel model = io::load_device_preset("thesis-akd");
   const gearbox::GearboxProfile profile = io::load_gearbox_profile("c635");
   const gearbox::GearboxProfile other = io::load_gearbox_profile("c514");
@@ -180,6 +189,47 @@ TEST(TickBlocking, ClosedLoopCyclesWithTheEnvelopeFaultsResetsAndASwapMakeNoBloc
   EXPECT_EQ(rig.loop().counters().swaps, 1U);
   EXPECT_EQ(rig.loop().fault(), control::FaultCause::None);  // reset after the timeout
   EXPECT_GT(rig.loop().counters().max_commanded_force_n, 10.0);
+}
+
+TEST(TickBlocking, AStallAStopAndADisableBetweenCyclesMakeNoBlockingCall) {
+  if (GEARSHIFT_UNDER_TSAN) {
+    GTEST_SKIP() << "ThreadSanitizer intercepts these calls itself";
+  }
+  const session::SimulationOptions options = firm_tdpa_options();
+  const sim::LeverModel model = io::load_device_preset("thesis-akd");
+  const gearbox::GearboxProfile profile = io::load_gearbox_profile("c635");
+  session::SimulationRig rig(model, options, model.default_rate_hz, &profile);
+  // The fake clock's sleeps return at once: only the driver's own calls and
+  // the loop's between-cycle trips are watched.
+  testing_support::StallingClock clock(500, 200'000'000);
+  class Physics final : public control::CycleHook {
+   public:
+    explicit Physics(session::SimulationRig& r) : rig_(r) {}
+    void after_cycle(std::uint64_t cycle, double /*time_s*/) noexcept override {
+      rig_.plant().advance(rig_.period_s());
+      control::TelemetrySample sample{};
+      while (rig_.telemetry().try_pop(sample)) {
+      }
+      stop_ = cycle == 800;
+    }
+    bool stop_requested() const noexcept override { return stop_; }
+
+   private:
+    session::SimulationRig& rig_;
+    bool stop_{false};
+  } hook(rig);
+  control::WallClockDriver driver(rig.loop(), clock, &hook);
+  ASSERT_EQ(rig.loop().enable(0.0), device::IoResult::Ok);
+  long calls = 0;
+  {
+    const WatchBlockingCalls watch;
+    driver.run(2000, nullptr);
+    rig.loop().disable();
+    calls = watch.count();
+  }
+  EXPECT_EQ(calls, 0);
+  EXPECT_EQ(rig.loop().fault(), control::FaultCause::ControlStall);
+  EXPECT_EQ(driver.timing().stalls, 1U);
 }
 
 }  // namespace

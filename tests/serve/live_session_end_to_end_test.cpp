@@ -82,6 +82,7 @@ session::LiveOptions c635_without_realtime() {
   // Sanitizer builds on a loaded 2-core runner miss deadline bursts on an
   // ordinary thread: no overrun_burst latch in these tests.
   options.max_consecutive_overruns = 0;
+  options.stall_limit_s = 0.0;
   options.test_hooks = true;
   return options;
 }

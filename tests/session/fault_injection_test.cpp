@@ -3,6 +3,7 @@
 // written in the cycle that detects the fault is zero torque, no later cycle
 // writes anything else, the named cause is reported, and the fault dump
 // exists and parses back with that cause and the faulting cycle last.
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdint>
@@ -82,7 +83,8 @@ class FaultInjection : public ::testing::Test {
   // Runs until the loop latches a fault (at most `within` cycles) and checks
   // everything the acceptance item asks for.
   // `between_cycles`: the fault is tripped between two cycles (a stop
-  // request), so the dump ends with the last cycle that ran, before it.
+  // request): the dump's last row is then the zero torque the trip wrote,
+  // numbered after the last cycle that ran (which commanded force).
   void expect_handled(FaultCause expected, int within,
                       const std::function<void()>& every_cycle = {}, bool between_cycles = false) {
     const device::FaultInjector& injector = rig_->fault_injector();
@@ -123,11 +125,23 @@ class FaultInjection : public ::testing::Test {
     ASSERT_FALSE(dump.rows.empty());
     const std::size_t fault_column = dump.header.size() - 2;
     ASSERT_EQ(dump.header[fault_column], "fault");
+    EXPECT_EQ(dump.rows.back()[fault_column], static_cast<double>(expected));
+    EXPECT_EQ(dump.rows.back()[0], static_cast<double>(detected));  // the row of the fault
+    const auto column = [&dump](const char* name) {
+      return static_cast<std::size_t>(std::find(dump.header.begin(), dump.header.end(), name) -
+                                      dump.header.begin());
+    };
+    const std::size_t torque_1 = column("joint_torque_1_nm");
+    const std::size_t torque_2 = column("joint_torque_2_nm");
+    ASSERT_LT(torque_2, dump.header.size());
+    EXPECT_EQ(dump.rows.back()[torque_1], 0.0);  // the record proves the zero
+    EXPECT_EQ(dump.rows.back()[torque_2], 0.0);
     if (between_cycles) {
-      EXPECT_EQ(dump.rows.back()[0], static_cast<double>(detected - 1));  // the last that ran
-    } else {
-      EXPECT_EQ(dump.rows.back()[fault_column], static_cast<double>(expected));
-      EXPECT_EQ(dump.rows.back()[0], static_cast<double>(detected));  // the tick that faulted
+      ASSERT_GE(dump.rows.size(), 2U);
+      const std::vector<double>& last_cycle = dump.rows[dump.rows.size() - 2];
+      EXPECT_EQ(last_cycle[0], static_cast<double>(detected - 1));
+      EXPECT_TRUE(last_cycle[torque_1] != 0.0 || last_cycle[torque_2] != 0.0)
+          << "the cycle before the stop commanded force";
     }
     EXPECT_EQ(dump.rows.front()[fault_column], 0.0);  // before it, no fault
     fs::remove(path);

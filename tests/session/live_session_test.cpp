@@ -2,15 +2,19 @@
 // stopped and takes commands from other threads while it runs.
 #include "session/live_session.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "core/input_error.hpp"
+#include "io/fault_dump.hpp"
 #include "io/gearbox_loader.hpp"
 
 namespace gearshift::session {
@@ -26,6 +30,7 @@ LiveOptions test_options() {
   // Sanitizer builds on a loaded 2-core runner miss deadline bursts on an
   // ordinary thread: no overrun_burst latch in these tests.
   options.max_consecutive_overruns = 0;
+  options.stall_limit_s = 0.0;
   options.test_hooks = true;
   return options;
 }
@@ -114,6 +119,48 @@ TEST(LiveSession, InjectedFaultLatchesItsCauseWithZeroForceAndResetRecovers) {
   ASSERT_TRUE(eventually([&] { return std::string(session.latest().lifecycle) == "active"; }));
   EXPECT_STREQ(session.latest().fault, "none");
   EXPECT_TRUE(session.reset().conflict) << "nothing to reset";
+}
+
+TEST(LiveSession, EveryFaultLeavesADumpTheSecondNumberedAndTheClosingStopNone) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
+                                    ("gearshift_live_dumps_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  LiveOptions options = test_options();
+  options.fault_dump_path = (dir / "faults.csv").string();
+  LiveSession session(options);
+  session.start();
+  ASSERT_TRUE(eventually([&] { return session.latest().ramp_scale >= 1.0; }));
+
+  ASSERT_TRUE(session.inject_fault(control::FaultCause::DriveFault).ok);
+  ASSERT_TRUE(eventually([&] { return session.fault_dumps().size() == 1; }));
+  ASSERT_TRUE(session.reset().ok);
+  ASSERT_TRUE(eventually([&] { return std::string(session.latest().lifecycle) == "active"; }));
+  ASSERT_TRUE(session.inject_fault(control::FaultCause::ExternalFault).ok);
+  ASSERT_TRUE(eventually([&] { return session.fault_dumps().size() == 2; }));
+  session.stop();
+
+  const std::vector<FaultDumpRecord> dumps = session.fault_dumps();
+  ASSERT_EQ(dumps.size(), 2U) << "the stop that ends the session leaves no dump";
+  EXPECT_EQ(dumps[0].path, (dir / "faults.csv").string());
+  EXPECT_EQ(dumps[1].path, (dir / "faults-2.csv").string());
+  const control::FaultCause expected[] = {control::FaultCause::DriveFault,
+                                          control::FaultCause::ExternalFault};
+  for (std::size_t i = 0; i < dumps.size(); ++i) {
+    EXPECT_TRUE(dumps[i].error.empty()) << dumps[i].error;
+    EXPECT_EQ(dumps[i].cause, expected[i]);
+    const io::FaultDump dump = io::read_fault_dump(dumps[i].path);
+    EXPECT_EQ(dump.cause, expected[i]);
+    ASSERT_FALSE(dump.rows.empty());
+    // The faulting cycle wrote zero and is the dump's last row.
+    const auto torque = std::find(dump.header.begin(), dump.header.end(), "joint_torque_2_nm");
+    ASSERT_NE(torque, dump.header.end());
+    EXPECT_EQ(dump.rows.back()[static_cast<std::size_t>(torque - dump.header.begin())], 0.0);
+    EXPECT_NE(std::find(dump.metadata.begin(), dump.metadata.end(),
+                        io::DumpMetadata::value_type{"gearbox", "C635"}),
+              dump.metadata.end());
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(LiveSession, StabilityMethodSwapsWhileRunningAndABadSpecChangesNothing) {

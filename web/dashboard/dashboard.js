@@ -38,6 +38,7 @@
     encoder_spike: 'a joint angle jumped further than the device can move',
     workspace_limit: 'the knob left the configured workspace',
     external_fault: 'tripped from outside the control tick',
+    control_stall: 'the control thread stalled: one command was held too long',
   };
 
   const HTTP_MEANING = {

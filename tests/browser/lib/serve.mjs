@@ -17,7 +17,7 @@ export function cliPath() {
 
 export async function startServe({ token, gearbox = 'c635', extraArgs = [] } = {}) {
   const args = ['serve', '--port', '0', '--token', token, '--test-hooks', '--no-realtime',
-    '--overrun-limit', '0',
+    '--overrun-limit', '0', '--stall-limit', '0',
     '--gearbox', gearbox, ...extraArgs];
   const child = spawn(cliPath(), args, { stdio: ['ignore', 'pipe', 'pipe'] });
   let stdout = '';
