@@ -62,11 +62,13 @@ demo: build-cli
 
 # The Google Benchmark suite, then the control thread's wake-up latency next
 # to cyclictest's at the same rate and priority (scripts/bench-latency.sh),
-# and the control timing with the dashboard open (scripts/bench-dashboard.sh).
+# the control timing with the dashboard open (scripts/bench-dashboard.sh), and
+# how fast a stop and a stall take the torque away (scripts/bench-safety.py).
 bench: build-cli
 	@$(GEARSHIFT)_bench --benchmark_counters_tabular=true
 	@bash scripts/bench-latency.sh $(GEARSHIFT)
 	@bash scripts/bench-dashboard.sh $(GEARSHIFT)
+	@/usr/bin/python3 scripts/bench-safety.py $(GEARSHIFT)
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs -r clang-format -i
