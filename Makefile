@@ -4,7 +4,7 @@ SHELL := /bin/bash
 JOBS ?= $(shell nproc)
 GEARSHIFT := build/bin/gearshift
 
-.PHONY: all deps build build-cli debug asan test test-release test-asan check-format demo bench format lint clean
+.PHONY: all deps build build-cli debug asan test test-release test-asan check-format demo bench fuzz format lint clean
 
 all: build
 
@@ -69,6 +69,13 @@ bench: build-cli
 	@bash scripts/bench-latency.sh $(GEARSHIFT)
 	@bash scripts/bench-dashboard.sh $(GEARSHIFT)
 	@/usr/bin/python3 scripts/bench-safety.py $(GEARSHIFT)
+
+# Every input the CLI reads, mutated and replaced by special files, with the
+# runs that crashed, hung, wrote half or reported success while rendering
+# nothing counted (scripts/fuzz-inputs.py; CASES mutations per format).
+CASES ?= 100
+fuzz: build-cli
+	@/usr/bin/python3 scripts/fuzz-inputs.py --cli $(GEARSHIFT) --cases $(CASES)
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs -r clang-format -i
