@@ -133,8 +133,10 @@ void ControlLoop::trip(FaultCause cause) noexcept {
 }
 
 void ControlLoop::record_zero_between_cycles() noexcept {
-  if (!ticked_) {
-    return;  // nothing was commanded yet: no row to close
+  if (!ticked_ || in_tick_) {
+    // Nothing was commanded yet: no row to close. Inside a tick (a disable
+    // request taken at its start) the cycle's own row records the zero.
+    return;
   }
   TelemetrySample sample{};
   sample.tick = next_row_++;
@@ -147,10 +149,7 @@ void ControlLoop::record_zero_between_cycles() noexcept {
   sample.knob_position_m = counters_.last_knob_position_m;
   sample.fault = static_cast<std::uint8_t>(fault());
   counters_.last_commanded_force_n = {};
-  // Into the history even when a fault froze it: this row is the fault's end.
-  history_[history_next_] = sample;
-  history_next_ = (history_next_ + 1) % kFaultHistoryCycles;
-  history_count_ = std::min(history_count_ + 1, kFaultHistoryCycles);
+  remember(sample);  // the history is not frozen yet: this row ends it
   last_sample_ = sample;
   if (telemetry_ != nullptr && !telemetry_->try_push(sample)) {
     ++counters_.telemetry_dropped;
@@ -294,6 +293,7 @@ void ControlLoop::take_renderer_swap(double time_s) noexcept {
 }
 
 void ControlLoop::tick(double time_s) noexcept {
+  in_tick_ = true;
   take_requests(time_s);
   take_renderer_swap(time_s);
   take_stability_swap();
@@ -498,6 +498,7 @@ void ControlLoop::tick(double time_s) noexcept {
   if (telemetry_ != nullptr && !telemetry_->try_push(sample)) {
     ++counters_.telemetry_dropped;
   }
+  in_tick_ = false;
 }
 
 }  // namespace gearshift::control

@@ -221,6 +221,7 @@ class ControlLoop {
   TelemetrySample last_sample_{};
   double last_tick_time_s_{0.0};
   bool ticked_{false};
+  bool in_tick_{false};
   // The telemetry rows' numbers (TelemetrySample::tick): one per cycle, and
   // one for each zero written between cycles.
   std::uint64_t next_row_{0};

@@ -318,6 +318,26 @@ TEST_F(LoopFixture, DisablingAnActiveLoopLogsTheZeroItWroteAndTheNextTickFollows
   EXPECT_EQ(last_logged(ring).tick, 11U);  // tick numbers keep growing
 }
 
+TEST_F(LoopFixture, ADisableRequestTakenInATickIsRecordedByThatTicksOwnRow) {
+  ControlLoop loop = make(config(0.0));
+  renderer.force = {0.0, 20.0};
+  ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
+  for (int i = 0; i < 5; ++i) {
+    loop.tick(0.001 * i);
+  }
+  loop.request_disable();
+  loop.tick(0.005);
+  std::vector<TelemetrySample> rows;
+  TelemetrySample sample{};
+  while (ring.try_pop(sample)) {
+    rows.push_back(sample);
+  }
+  ASSERT_EQ(rows.size(), 6U);  // one per tick, no extra row
+  EXPECT_EQ(rows.back().tick, 5U);
+  EXPECT_EQ(rows.back().joint_torque_nm[1], 0.0);
+  EXPECT_EQ(loop.state(), LifecycleState::Inactive);
+}
+
 TEST_F(LoopFixture, ATripBeforeAnyCycleWritesZeroAndLogsNothing) {
   ControlLoop loop = make(config(0.0));
   ASSERT_EQ(loop.enable(0.0), device::IoResult::Ok);
