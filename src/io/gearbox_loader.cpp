@@ -20,6 +20,7 @@
 #include <toml++/toml.h>
 
 #include "core/input_error.hpp"
+#include "core/value_range.hpp"
 #include "gearbox/curve.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "io/embedded_presets.hpp"
@@ -45,26 +46,76 @@ constexpr std::uintmax_t kMaxProfileBytes = 1u << 20;
 constexpr double kMaxBoundaryStepN = 0.5;
 constexpr std::string_view kReverseGear = "R";
 
-std::vector<double> number_array(const Section& section, std::string_view key, NumberSpec spec) {
+// The plausible range of every numeric key of a car gearbox at the knob
+// (docs/gearbox-format.md lists them with these reasons; assumptions unless a
+// source is named).
+constexpr ValueRange kStroke = positive_up_to(0.1, "m");
+// Gate walls 30-150 N/mm, end stops 20-200 N/mm (DOMAIN.md 3): 500 N/mm leaves
+// 2.5x margin; a wall softer than 1 N/mm does not stop a hand.
+constexpr ValueRange kWallStiffness{.min = 1e3, .max = 5e5, .unit = "N/m"};
+constexpr ValueRange kWallDamping{.min = 0.0, .max = 500.0, .unit = "N*s/m"};
+// Viscous damping along an axis: identified 5-30 N*s/m on the shipped boxes
+// (docs/stability.md); 200 N*s/m already takes 100 N at a 0.5 m/s shift.
+constexpr ValueRange kAxisDamping{.min = 0.0, .max = 200.0, .unit = "N*s/m"};
+// Lanes, gates and strokes: selection +-20-45 mm, engagement 45-60 mm, lanes
+// and free play of a few mm (DOMAIN.md 3); 0.1 m is twice the longest.
+constexpr ValueRange kPosition{.min = -0.1, .max = 0.1, .unit = "m"};
+constexpr ValueRange kSmallLength{.min = 0.0, .max = 0.01, .unit = "m"};
+constexpr KeyRange kGearboxRanges[] = {
+    {"grid.neutral_lane_half_width_m", positive_up_to(0.02, "m")},
+    {"grid.gate_half_width_m", positive_up_to(0.01, "m")},
+    {"grid.plane_hysteresis_m", kSmallLength},
+    {"grid.branch_hysteresis_m", kSmallLength},
+    {"grid.wall_stiffness_n_per_m", kWallStiffness},
+    {"grid.wall_damping_n_s_per_m", kWallDamping},
+    {"grid.allowed_penetration_m", positive_up_to(0.01, "m")},
+    {"grid.selection_min_m", kPosition},
+    {"grid.selection_max_m", kPosition},
+    {"planes.selection_m", kPosition},
+    {"gears.engaged_m", kStroke},
+    {"gears.engage_threshold_m", kStroke},
+    {"gears.disengage_threshold_m", kStroke},
+    {"gears.sync_start_m", kStroke},
+    {"gears.sync_end_m", kStroke},
+    {"gears.end_stop_m", kStroke},
+    {"gears.end_stop_stiffness_n_per_m", kWallStiffness},
+    {"gears.end_stop_damping_n_s_per_m", kWallDamping},
+    {"gears.damping_n_s_per_m", kAxisDamping},
+    {"gears.backlash_m", kSmallLength},
+    // The blocker ring's impulse is 5-14 N*s in the shipped models
+    // (docs/recorder.md); 100 N*s is a 300 N push held for 0.3 s.
+    {"gears.sync_impulse_n_s", {.min = 0.0, .max = 100.0, .unit = "N*s"}},
+    {"selection.damping_n_s_per_m", kAxisDamping},
+    {"reverse.boundary_m", kPosition},
+    // Curve knots: positions as above; a hand pushes a gear lever with up to
+    // ~150-200 N (DOMAIN.md 10), so 300 N covers a recording's peaks.
+    {"x_m", kPosition},
+    {"force_n", {.min = -300.0, .max = 300.0, .unit = "N"}},
+};
+
+std::vector<double> number_array(const Section& section, std::string_view key) {
   const toml::array* items = section.array(key, "of numbers");
   if (items == nullptr) {
-    section.fail(key, "missing (expected an array of numbers: " + expectation(spec) + ")");
+    section.fail(key, "missing (expected an array of numbers, each " +
+                          describe(section.range_of(key)) + ")");
   }
   std::vector<double> values;
   values.reserve(items->size());
   for (std::size_t i = 0; i < items->size(); ++i) {
-    values.push_back(section.checked_number(*items->get(i),
-                                            fmt::format("{}[{}]", section.key_path(key), i), spec));
+    values.push_back(
+        section.checked_number(*items->get(i), fmt::format("{}[{}]", section.key_path(key), i)));
   }
   return values;
 }
 
 // A knot curve table {x_m, force_n} plus any extra keys the caller reads.
 Curve read_curve(const Section& curve, Interpolation interpolation) {
-  std::vector<double> x = number_array(curve, "x_m", {Domain::Finite, "m"});
-  std::vector<double> force = number_array(curve, "force_n", {Domain::Finite, "N"});
-  // The curve checks knot order and counts; its key gets the file in front.
-  return Curve(std::move(x), std::move(force), interpolation, curve.origin() + ": " + curve.path());
+  std::vector<double> x = number_array(curve, "x_m");
+  std::vector<double> force = number_array(curve, "force_n");
+  // The curve checks knot order and counts; its key gets the file (and the
+  // line of its knots) in front.
+  return Curve(std::move(x), std::move(force), interpolation,
+               location(curve.origin(), curve.find("x_m"), curve.path()));
 }
 
 // Fails unless the curve's knots span [from, to].
@@ -97,24 +148,22 @@ struct GridKeys {
 };
 
 GridKeys read_grid(const Section& root) {
-  const Section section(
-      root.table("grid", "the virtual grid"), "grid", root.origin(),
-      {"neutral_lane_half_width_m", "gate_half_width_m", "plane_hysteresis_m",
-       "branch_hysteresis_m", "wall_stiffness_n_per_m", "wall_damping_n_s_per_m",
-       "allowed_penetration_m", "selection_min_m", "selection_max_m", "rest_plane"});
+  const Section section =
+      root.child("grid", "the virtual grid",
+                 {"neutral_lane_half_width_m", "gate_half_width_m", "plane_hysteresis_m",
+                  "branch_hysteresis_m", "wall_stiffness_n_per_m", "wall_damping_n_s_per_m",
+                  "allowed_penetration_m", "selection_min_m", "selection_max_m", "rest_plane"});
   GridKeys keys;
   gearbox::VirtualGrid& grid = keys.grid;
-  grid.neutral_lane_half_width_m =
-      section.number("neutral_lane_half_width_m", {Domain::Positive, "m"});
-  grid.gate_half_width_m = section.number("gate_half_width_m", {Domain::Positive, "m"});
-  grid.plane_hysteresis_m = section.number("plane_hysteresis_m", {Domain::NonNegative, "m"});
-  grid.branch_hysteresis_m = section.number("branch_hysteresis_m", {Domain::NonNegative, "m"});
-  grid.wall_stiffness_n_per_m = section.number("wall_stiffness_n_per_m", {Domain::Positive, "N/m"});
-  grid.wall_damping_n_s_per_m =
-      section.number("wall_damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
-  grid.allowed_penetration_m = section.number("allowed_penetration_m", {Domain::Positive, "m"});
-  grid.selection_min_m = section.number("selection_min_m", {Domain::Finite, "m"});
-  grid.selection_max_m = section.number("selection_max_m", {Domain::Finite, "m"});
+  grid.neutral_lane_half_width_m = section.number("neutral_lane_half_width_m");
+  grid.gate_half_width_m = section.number("gate_half_width_m");
+  grid.plane_hysteresis_m = section.number("plane_hysteresis_m");
+  grid.branch_hysteresis_m = section.number("branch_hysteresis_m");
+  grid.wall_stiffness_n_per_m = section.number("wall_stiffness_n_per_m");
+  grid.wall_damping_n_s_per_m = section.number("wall_damping_n_s_per_m");
+  grid.allowed_penetration_m = section.number("allowed_penetration_m");
+  grid.selection_min_m = section.number("selection_min_m");
+  grid.selection_max_m = section.number("selection_max_m");
   if (!(grid.selection_max_m > grid.selection_min_m)) {
     section.fail("selection_max_m",
                  fmt::format("expected more than selection_min_m ({}), got {}",
@@ -135,8 +184,8 @@ std::vector<PlaneEntry> read_planes(const Section& root, const gearbox::VirtualG
       table_array(root, "planes", "one per gate: name, selection_m");
   std::vector<PlaneEntry> planes;
   for (std::size_t i = 0; i < tables.size(); ++i) {
-    const Section section(*tables[i], fmt::format("planes[{}]", i), root.origin(),
-                          {"name", "selection_m"});
+    const Section section =
+        root.nested(*tables[i], fmt::format("planes[{}]", i), {"name", "selection_m"});
     PlaneEntry entry;
     entry.file_index = i;
     entry.plane.name = section.string("name", true, "e.g. \"1-2\" or \"R\"");
@@ -149,7 +198,7 @@ std::vector<PlaneEntry> read_planes(const Section& root, const gearbox::VirtualG
                                          in_quotes(entry.plane.name), earlier.file_index));
       }
     }
-    entry.plane.selection_m = section.number("selection_m", {Domain::Finite, "m"});
+    entry.plane.selection_m = section.number("selection_m");
     const double low = entry.plane.selection_m - grid.gate_half_width_m;
     const double high = entry.plane.selection_m + grid.gate_half_width_m;
     if (low < grid.selection_min_m || high > grid.selection_max_m) {
@@ -209,19 +258,23 @@ GearProfile read_gear(const Section& section, const std::vector<PlaneEntry>& pla
                           section.string("plane", true, "name of the gear's plane"));
   gear.direction = section.direction("direction", "the sign of engagement toward the gear");
 
-  gear.engaged_m = section.number("engaged_m", {Domain::Positive, "m"});
-  gear.engage_threshold_m = section.number("engage_threshold_m", {Domain::Positive, "m"});
-  gear.disengage_threshold_m = section.number("disengage_threshold_m", {Domain::Positive, "m"});
-  gear.sync_start_m = section.number("sync_start_m", {Domain::Positive, "m"});
-  gear.sync_end_m = section.number("sync_end_m", {Domain::Positive, "m"});
-  gear.end_stop_m = section.number("end_stop_m", {Domain::Positive, "m"});
-  gear.end_stop_stiffness_n_per_m =
-      section.number("end_stop_stiffness_n_per_m", {Domain::Positive, "N/m"});
-  gear.end_stop_damping_n_s_per_m =
-      section.number("end_stop_damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
-  gear.damping_n_s_per_m = section.number("damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
-  gear.backlash_m = section.number("backlash_m", {Domain::NonNegative, "m"});
-  gear.sync_impulse_n_s = section.number_or("sync_impulse_n_s", {Domain::NonNegative, "N*s"}, 0.0);
+  gear.engaged_m = section.number("engaged_m");
+  gear.engage_threshold_m = section.number("engage_threshold_m");
+  gear.disengage_threshold_m = section.number("disengage_threshold_m");
+  gear.sync_start_m = section.number("sync_start_m");
+  gear.sync_end_m = section.number("sync_end_m");
+  gear.end_stop_m = section.number("end_stop_m");
+  gear.end_stop_stiffness_n_per_m = section.number("end_stop_stiffness_n_per_m");
+  gear.end_stop_damping_n_s_per_m = section.number("end_stop_damping_n_s_per_m");
+  gear.damping_n_s_per_m = section.number("damping_n_s_per_m");
+  gear.backlash_m = section.number("backlash_m");
+  // The gate funnels from its mouth down to the backlash, never wider.
+  if (!(gear.backlash_m <= grid.gate_half_width_m)) {
+    section.fail("backlash_m",
+                 fmt::format("expected at most grid.gate_half_width_m ({}), got {}",
+                             metres(grid.gate_half_width_m), metres(gear.backlash_m)));
+  }
+  gear.sync_impulse_n_s = section.number_or("sync_impulse_n_s", 0.0);
 
   // 0 < neutral lane < disengage < engage <= engaged < end stop.
   require_above(section, "disengage_threshold_m", gear.disengage_threshold_m,
@@ -237,10 +290,11 @@ GearProfile read_gear(const Section& section, const std::vector<PlaneEntry>& pla
                 "sync_end_m");
 
   for (const std::string_view branch : {"push", "pull"}) {
-    const Section curve(
-        section.table(branch, branch == "push" ? "operator force toward the gear: x_m, force_n"
-                                               : "operator force on the way back: x_m, force_n"),
-        section.key_path(branch), section.origin(), {"x_m", "force_n"});
+    const Section curve =
+        section.child(branch,
+                      branch == "push" ? "operator force toward the gear: x_m, force_n"
+                                       : "operator force on the way back: x_m, force_n",
+                      {"x_m", "force_n"});
     Curve knots = read_curve(curve, interpolation);
     require_coverage(curve, knots, 0.0, gear.end_stop_m, "[0, end_stop_m]");
     (branch == "push" ? gear.push : gear.pull) = std::move(knots);
@@ -255,11 +309,12 @@ std::vector<GearProfile> read_gears(const Section& root, const std::vector<Plane
   std::vector<GearProfile> gears;
   gears.reserve(tables.size());
   for (std::size_t i = 0; i < tables.size(); ++i) {
-    const Section section(*tables[i], fmt::format("gears[{}]", i), root.origin(),
-                          {"name", "plane", "direction", "engaged_m", "engage_threshold_m",
-                           "disengage_threshold_m", "sync_start_m", "sync_end_m", "end_stop_m",
-                           "end_stop_stiffness_n_per_m", "end_stop_damping_n_s_per_m",
-                           "damping_n_s_per_m", "backlash_m", "sync_impulse_n_s", "push", "pull"});
+    const Section section =
+        root.nested(*tables[i], fmt::format("gears[{}]", i),
+                    {"name", "plane", "direction", "engaged_m", "engage_threshold_m",
+                     "disengage_threshold_m", "sync_start_m", "sync_end_m", "end_stop_m",
+                     "end_stop_stiffness_n_per_m", "end_stop_damping_n_s_per_m",
+                     "damping_n_s_per_m", "backlash_m", "sync_impulse_n_s", "push", "pull"});
     GearProfile gear = read_gear(section, planes, grid, interpolation);
     for (std::size_t j = 0; j < gears.size(); ++j) {
       if (gears[j].name == gear.name) {
@@ -290,13 +345,12 @@ std::vector<GearProfile> read_gears(const Section& root, const std::vector<Plane
 
 gearbox::SelectionProfiles read_selection(const Section& root, const GearboxProfile& profile) {
   const gearbox::VirtualGrid& grid = profile.grid;
-  const Section section(root.table("selection", "crossgate and reverse profiles"), "selection",
-                        root.origin(), {"damping_n_s_per_m", "crossgate", "reverse"});
+  const Section section = root.child("selection", "crossgate and reverse profiles",
+                                     {"damping_n_s_per_m", "crossgate", "reverse"});
   gearbox::SelectionProfiles selection;
-  selection.damping_n_s_per_m = section.number("damping_n_s_per_m", {Domain::NonNegative, "N*s/m"});
-  const Section crossgate(
-      section.table("crossgate", "operator force along +selection in the neutral lane"),
-      section.key_path("crossgate"), root.origin(), {"x_m", "force_n"});
+  selection.damping_n_s_per_m = section.number("damping_n_s_per_m");
+  const Section crossgate = section.child(
+      "crossgate", "operator force along +selection in the neutral lane", {"x_m", "force_n"});
   selection.crossgate = read_curve(crossgate, profile.interpolation);
 
   const GearProfile* reverse_gear = profile.find_gear(kReverseGear);
@@ -309,22 +363,12 @@ gearbox::SelectionProfiles read_selection(const Section& root, const GearboxProf
     return selection;
   }
 
-  const Section reverse(section.table("reverse",
-                                      "the crossing into R: boundary_m, side, x_m, "
-                                      "force_n (required because gear R exists)"),
-                        section.key_path("reverse"), root.origin(),
-                        {"boundary_m", "side", "x_m", "force_n"});
-  selection.reverse_boundary_m = reverse.number("boundary_m", {Domain::Finite, "m"});
-  const toml::node* side = reverse.find("side");
-  if (side == nullptr) {
-    reverse.fail("side", "missing (expected -1 or +1: the side of boundary_m where R lies)");
-  }
-  const double side_value =
-      reverse.checked_number(*side, reverse.key_path("side"), {Domain::Finite, ""});
-  if (side_value != 1.0 && side_value != -1.0) {
-    reverse.fail("side", "expected -1 or +1, got " + number_text(side_value));
-  }
-  selection.reverse_side = side_value > 0.0 ? 1 : -1;
+  const Section reverse = section.child("reverse",
+                                        "the crossing into R: boundary_m, side, x_m, "
+                                        "force_n (required because gear R exists)",
+                                        {"boundary_m", "side", "x_m", "force_n"});
+  selection.reverse_boundary_m = reverse.number("boundary_m");
+  selection.reverse_side = reverse.direction("side", "the side of boundary_m where R lies");
   selection.reverse = read_curve(reverse, profile.interpolation);
 
   const double boundary = selection.reverse_boundary_m;
@@ -382,7 +426,7 @@ gearbox::SelectionProfiles read_selection(const Section& root, const GearboxProf
 
 GearboxProfile read_profile(const toml::table& document, const std::string& origin) {
   read_header(document, origin, kFormatTag, kFormatVersion);
-  const Section root(document, "", origin,
+  const Section root(document, "", origin, kGearboxRanges,
                      {"format", "version", "name", "description", "notes", "interpolation", "grid",
                       "planes", "gears", "selection"});
   GearboxProfile profile;
@@ -418,6 +462,8 @@ GearboxProfile load_gearbox_profile(const std::string& name_or_path, const std::
 }
 
 std::vector<std::string> embedded_gearbox_names() { return sorted_names(embedded_gearboxes()); }
+
+RangeTable gearbox_profile_ranges() { return kGearboxRanges; }
 
 void check_gearbox_fits_workspace(const GearboxProfile& profile, double max_selection_m,
                                   double max_engagement_m) {

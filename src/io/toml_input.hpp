@@ -14,6 +14,9 @@
 #include <initializer_list>
 #include <iterator>
 #include <limits>
+#include <optional>
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -23,12 +26,10 @@
 #include <toml++/toml.h>
 
 #include "core/input_error.hpp"
+#include "core/value_range.hpp"
 #include "io/embedded_presets.hpp"
 
 namespace gearshift::io::toml_input {
-
-// Largest whole number a double holds exactly (2^53).
-inline constexpr double kMaxWholeNumber = 9007199254740992.0;
 
 // Keeps every message on one line: control characters from user text (a
 // quoted value, a parser message) become spaces.
@@ -70,75 +71,6 @@ inline std::string describe_type(toml::node_type type) {
   return "nothing";
 }
 
-inline std::string number_text(double value) { return fmt::format("{}", value); }
-
-// What a numeric key accepts; the text doubles as the "expected ..." part of
-// the error message.
-enum class Domain {
-  Finite,          // any finite number
-  Positive,        // > 0
-  NonNegative,     // >= 0
-  Probability,     // [0, 1]
-  RelativeRipple,  // [0, 1): a larger ripple would reverse the torque
-  WholePositive,   // 1, 2, 3, ... (integer-valued, accepted as 6 or 6.0)
-};
-
-struct NumberSpec {
-  Domain domain;
-  std::string_view unit;  // appended as "in <unit>"; empty for plain numbers
-};
-
-inline std::string expectation(const NumberSpec& spec) {
-  std::string text;
-  switch (spec.domain) {
-    case Domain::Finite:
-      text = "a number";
-      break;
-    case Domain::Positive:
-      text = "a positive number";
-      break;
-    case Domain::NonNegative:
-      text = "a non-negative number";
-      break;
-    case Domain::Probability:
-      text = "a probability in [0, 1]";
-      break;
-    case Domain::RelativeRipple:
-      text = "a relative amplitude in [0, 1)";
-      break;
-    case Domain::WholePositive:
-      text = "a positive whole number";
-      break;
-  }
-  if (!spec.unit.empty()) {
-    // "a positive whole number of counts per motor revolution", "a positive number in N*m/A"
-    text += spec.domain == Domain::WholePositive ? " of " : " in ";
-    text += spec.unit;
-  }
-  return text;
-}
-
-inline bool in_domain(double value, Domain domain) {
-  if (!std::isfinite(value)) {
-    return false;
-  }
-  switch (domain) {
-    case Domain::Finite:
-      return true;
-    case Domain::Positive:
-      return value > 0.0;
-    case Domain::NonNegative:
-      return value >= 0.0;
-    case Domain::Probability:
-      return value >= 0.0 && value <= 1.0;
-    case Domain::RelativeRipple:
-      return value >= 0.0 && value < 1.0;
-    case Domain::WholePositive:
-      return value >= 1.0 && value <= kMaxWholeNumber && std::floor(value) == value;
-  }
-  return false;
-}
-
 // Edit distance, for "did you mean" on unknown keys. Keys are short.
 inline std::size_t edit_distance(std::string_view a, std::string_view b) {
   std::vector<std::size_t> row(b.size() + 1);
@@ -178,31 +110,105 @@ inline std::string describe_value(const toml::node& node) {
   return describe_type(node.type());
 }
 
-// One TOML table at a known key path, with the set of keys it may contain.
+// The key path without array indices: "gears[2].push.x_m[0]" -> "gears.push.x_m".
+inline std::string without_indices(std::string_view path) {
+  std::string out;
+  bool in_index = false;
+  for (const char c : path) {
+    if (c == '[') {
+      in_index = true;
+    } else if (c == ']') {
+      in_index = false;
+    } else if (!in_index) {
+      out += c;
+    }
+  }
+  return out;
+}
+
+// The entry whose key is the longest suffix of `path` at a '.' boundary, or
+// null: every numeric key a loader reads must have one.
+inline const KeyRange* find_range(RangeTable table, std::string_view path) {
+  const std::string plain = without_indices(path);
+  const std::string_view key_path(plain);
+  const KeyRange* best = nullptr;
+  for (const KeyRange& entry : table) {
+    const std::string_view key = entry.key;
+    const bool suffix =
+        key_path.ends_with(key) &&
+        (key_path.size() == key.size() || key_path[key_path.size() - key.size() - 1] == '.');
+    if (suffix && (best == nullptr || key.size() > best->key.size())) {
+      best = &entry;
+    }
+  }
+  return best;
+}
+
+// Where a file's error points: "FILE:LINE: key.path" for a key present in
+// the file, "FILE: key.path" for one that is missing.
+inline std::string location(const std::string& origin, const toml::node* node,
+                            std::string_view key_path) {
+  std::string where = origin;
+  if (node != nullptr && node->source().begin.line > 0) {
+    where += ":" + std::to_string(node->source().begin.line);
+  }
+  return where + ": " + std::string(key_path);
+}
+
+// One TOML table at a known key path, with the set of keys it may contain and
+// the ranges of its format's numeric keys.
 class Section {
  public:
-  Section(const toml::table& table, std::string path, const std::string& origin,
+  Section(const toml::table& table, std::string path, const std::string& origin, RangeTable ranges,
           std::initializer_list<std::string_view> allowed_keys)
-      : table_(table), path_(std::move(path)), origin_(origin), allowed_(allowed_keys) {
+      : table_(table),
+        path_(std::move(path)),
+        origin_(origin),
+        ranges_(ranges),
+        allowed_(allowed_keys) {
     reject_unknown_keys();
+  }
+
+  // The table at `key` (required; `meaning` says what it holds).
+  Section child(std::string_view key, std::string_view meaning,
+                std::initializer_list<std::string_view> allowed_keys) const {
+    return {table(key, meaning), key_path(key), origin_, ranges_, allowed_keys};
+  }
+  // A table of this file at `path` (an element of an array of tables).
+  Section nested(const toml::table& table, std::string path,
+                 std::initializer_list<std::string_view> allowed_keys) const {
+    return {table, std::move(path), origin_, ranges_, allowed_keys};
   }
 
   std::string key_path(std::string_view key) const {
     return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
   }
 
+  // "FILE:LINE: path.key" (the line when the key is in the file).
+  std::string where(std::string_view key) const {
+    return location(origin_, find(key), key_path(key));
+  }
+
   [[noreturn]] void fail(std::string_view key, const std::string& message) const {
-    throw InputError(origin_ + ": " + key_path(key), message);
+    throw InputError(where(key), message);
   }
 
   const toml::node* find(std::string_view key) const { return table_.get(key); }
 
-  double number(std::string_view key, NumberSpec spec) const {
+  // The range of a numeric key of this section (by its path).
+  const ValueRange& range_of(std::string_view key) const { return range_at(key_path(key)); }
+
+  double number(std::string_view key) const {
     const toml::node* node = find(key);
     if (node == nullptr) {
-      fail(key, "missing (expected " + expectation(spec) + ")");
+      fail(key, "missing (expected " + describe(range_of(key)) + ")");
     }
-    return checked_number(*node, key_path(key), spec);
+    return checked_number(*node, key_path(key));
+  }
+
+  double number_or(std::string_view key, double fallback) const {
+    const toml::node* node = find(key);
+    return node == nullptr ? fallback : checked_number(*node, key_path(key));
   }
 
   // A direction along an axis: +1 or -1 (`meaning` says of what).
@@ -211,28 +217,21 @@ class Section {
     if (node == nullptr) {
       fail(key, fmt::format("missing (expected +1 or -1: {})", meaning));
     }
-    const double value = checked_number(*node, key_path(key), {Domain::Finite, ""});
+    const std::optional<double> value = numeric(*node);
     if (value != 1.0 && value != -1.0) {
-      fail(key, "expected +1 or -1, got " + number_text(value));
+      fail(key, "expected +1 or -1, got " + (value ? number_text(*value) : describe_value(*node)));
     }
-    return value > 0.0 ? 1 : -1;
+    return *value > 0.0 ? 1 : -1;
   }
 
-  double number_or(std::string_view key, NumberSpec spec, double fallback) const {
-    const toml::node* node = find(key);
-    return node == nullptr ? fallback : checked_number(*node, key_path(key), spec);
-  }
-
+  // An integer key within [min, max] (`meaning` says what it counts).
   std::int64_t integer_or(std::string_view key, std::int64_t min, std::int64_t max,
                           std::string_view meaning, std::int64_t fallback) const {
     const toml::node* node = find(key);
     if (node == nullptr) {
       return fallback;
     }
-    const std::string range = max == std::numeric_limits<std::int64_t>::max()
-                                  ? fmt::format(">= {}", min)
-                                  : fmt::format("in [{}, {}]", min, max);
-    const std::string expected = fmt::format("an integer {} ({})", range, meaning);
+    const std::string expected = fmt::format("an integer in [{}, {}] ({})", min, max, meaning);
     const auto* integer = node->as_integer();
     if (integer == nullptr) {
       fail(key, "expected " + expected + ", got " + describe_value(*node));
@@ -296,27 +295,45 @@ class Section {
     return items;
   }
 
-  double checked_number(const toml::node& node, const std::string& where, NumberSpec spec) const {
-    double value = 0.0;
-    if (const auto* integer = node.as_integer()) {
-      value = static_cast<double>(integer->get());
-    } else if (const auto* floating = node.as_floating_point()) {
-      value = floating->get();
-    } else {
-      throw InputError(origin_ + ": " + where,
-                       "expected " + expectation(spec) + ", got " + describe_value(node));
+  // A number at `path` (a key of this section or an element of one of its
+  // arrays) inside the range its format gives that path.
+  double checked_number(const toml::node& node, const std::string& path) const {
+    const ValueRange& range = range_at(path);
+    const std::optional<double> value = numeric(node);
+    if (!value) {
+      throw InputError(location(origin_, &node, path),
+                       "expected " + describe(range) + ", got " + describe_value(node));
     }
-    if (!in_domain(value, spec.domain)) {
-      throw InputError(origin_ + ": " + where,
-                       "expected " + expectation(spec) + ", got " + number_text(value));
+    if (!range.contains(*value)) {
+      throw InputError(location(origin_, &node, path), out_of_range(range, *value));
     }
-    return value;
+    return *value;
   }
 
   const std::string& origin() const { return origin_; }
   const std::string& path() const { return path_; }
+  RangeTable ranges() const { return ranges_; }
 
  private:
+  // An integer or a floating-point number as a double; nothing otherwise.
+  static std::optional<double> numeric(const toml::node& node) {
+    if (const auto* integer = node.as_integer()) {
+      return static_cast<double>(integer->get());
+    }
+    if (const auto* floating = node.as_floating_point()) {
+      return floating->get();
+    }
+    return std::nullopt;
+  }
+
+  const ValueRange& range_at(const std::string& path) const {
+    const KeyRange* entry = find_range(ranges_, path);
+    if (entry == nullptr) {
+      throw std::logic_error("no range for key " + path);
+    }
+    return entry->range;
+  }
+
   void reject_unknown_keys() const {
     for (const auto& [key, node] : table_) {
       const std::string_view name = key.str();
@@ -332,21 +349,30 @@ class Section {
           closest = candidate;
         }
       }
-      const std::string where = key_path(one_line(name));
+      const std::string where = location(origin_, &node, key_path(one_line(name)));
       if (best <= 3 && !closest.empty()) {
-        throw InputError(origin_ + ": " + where,
-                         "unknown key (did you mean '" + std::string(closest) + "'?)");
+        throw InputError(where, "unknown key (did you mean '" + std::string(closest) + "'?)");
       }
-      throw InputError(origin_ + ": " + where,
-                       "unknown key (expected one of " + join(allowed_, ", ") + ")");
+      throw InputError(where, "unknown key (expected one of " + join(allowed_, ", ") + ")");
     }
   }
 
   const toml::table& table_;
   std::string path_;
   const std::string& origin_;
+  RangeTable ranges_;
   std::vector<std::string_view> allowed_;
 };
+
+// Fails unless `value` (read from `key`) is at most `bound` (named
+// `bound_name` in the message, in `unit`): a cross check between keys.
+inline void require_at_most(const Section& section, std::string_view key, double value,
+                            double bound, std::string_view bound_name, std::string_view unit) {
+  if (!(value <= bound)) {
+    section.fail(key, fmt::format("expected at most {} ({:.6g} {}), got {} {}", bound_name, bound,
+                                  unit, number_text(value), unit));
+  }
+}
 
 // A length in an error message: nine significant digits, so a sum of
 // positions prints as 0.019, not 0.019000000000000003, and two lengths that
@@ -415,8 +441,8 @@ inline std::vector<std::string> string_array(const Section& root, std::string_vi
 // otherwise be reported key by key.
 inline void read_header(const toml::table& root, const std::string& origin,
                         std::string_view format_tag, std::int64_t format_version) {
-  const auto fail = [&origin](std::string_view key, const std::string& message) {
-    throw InputError(origin + ": " + std::string(key), message);
+  const auto fail = [&origin, &root](std::string_view key, const std::string& message) {
+    throw InputError(location(origin, root.get(key), key), message);
   };
   const toml::node* format = root.get("format");
   if (format == nullptr) {

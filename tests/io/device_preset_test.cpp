@@ -12,12 +12,16 @@
 
 #include "core/input_error.hpp"
 #include "device/device.hpp"
+#include "input_error_text.hpp"
 #include "io/embedded_presets.hpp"
 #include "kinematics/spherical_lever.hpp"
 #include "sim/lever_model.hpp"
 
 namespace gearshift::io {
 namespace {
+
+using testing_support::line_of;
+using testing_support::without_line;
 
 constexpr std::size_t kSelection = static_cast<std::size_t>(device::Axis::Selection);
 constexpr std::size_t kEngagement = static_cast<std::size_t>(device::Axis::Engagement);
@@ -367,7 +371,7 @@ std::vector<BadPreset> bad_presets() {
        {"bad.toml: axis.gearbox: unknown key", "selection", "engagement"}});
   cases.push_back({"wrong type",
                    replace_once(base, "lever_length_m = 0.2", "lever_length_m = \"long\""),
-                   {"bad.toml: geometry.lever_length_m: expected a positive number in m, got the "
+                   {"bad.toml: geometry.lever_length_m: expected a number in [0.05, 1] m, got the "
                     "string \"long\""}});
   cases.push_back({"boolean as a string",
                    replace_once(base, "name = \"minimal\"",
@@ -387,8 +391,8 @@ std::vector<BadPreset> bad_presets() {
                                 "rotor_inertia_kg_m2 = 1.4e-5\nrated_torque_nm = 0.19\n"
                                 "[axis.engagement.amplifier]",
                                 "rotor_inertia_kg_m2 = 1.4e-5\n[axis.engagement.amplifier]"),
-                   {"bad.toml: axis.engagement.motor.rated_torque_nm: missing (expected a positive "
-                    "number in N*m)"}});
+                   {"bad.toml: axis.engagement.motor.rated_torque_nm: missing (expected a number "
+                    "in [0.001, 100] N*m)"}});
   cases.push_back(
       {"missing table",
        replace_once(base, "[axis.selection.encoder]\ncounts_per_motor_rev = 2000\n", ""),
@@ -396,15 +400,15 @@ std::vector<BadPreset> bad_presets() {
   cases.push_back({"negative inertia",
                    replace_once(base, "[axis.selection]\nlever_inertia_kg_m2 = 0.005",
                                 "[axis.selection]\nlever_inertia_kg_m2 = -0.005"),
-                   {"bad.toml: axis.selection.lever_inertia_kg_m2: expected a positive number in "
+                   {"bad.toml: axis.selection.lever_inertia_kg_m2: expected a number in (0, 1] "
                     "kg*m^2, got -0.005"}});
   cases.push_back(
-      {"static friction below coulomb (validate)",
+      {"static friction below coulomb",
        replace_once(base, "coulomb_nm = 0.02\nstatic_nm = 0.03\n[axis.engagement.encoder]",
                     "coulomb_nm = 0.02\nstatic_nm = 0.01\n[axis.engagement.encoder]"),
-       {"bad.toml: axis.engagement.friction.static_nm: must be >= coulomb_nm (0.02), "
-        "got 0.01"}});
-  cases.push_back({"end stop on the wrong side (validate)",
+       {"bad.toml: axis.engagement.friction.static_nm: expected at least coulomb_nm (0.02 N*m), "
+        "got 0.01 N*m"}});
+  cases.push_back({"end stop on the wrong side",
                    replace_once(base, "min_rad = -0.3\n", "min_rad = 0.1\n"),
                    {"bad.toml: axis.selection.limits.min_rad: "}});
   cases.push_back(
@@ -450,7 +454,8 @@ TEST(DevicePreset, BadInputsAreReportedOnOneLineWithOriginAndKeyPath) {
   ASSERT_NO_THROW(parse_device_preset(kMinimalPreset, "bad.toml"));
   for (const BadPreset& bad : bad_presets()) {
     SCOPED_TRACE(bad.label);
-    const std::string message = error_of([&] { parse_device_preset(bad.text, "bad.toml"); });
+    const std::string message =
+        without_line(error_of([&] { parse_device_preset(bad.text, "bad.toml"); }), "bad.toml");
     ASSERT_FALSE(message.empty()) << "accepted";
     EXPECT_EQ(message.find('\n'), std::string::npos) << message;
     for (const std::string& part : bad.expected) {
@@ -483,12 +488,16 @@ TEST(DevicePreset, ADirectoryIsNotAPresetFile) {
   EXPECT_NE(message.find("cannot read file"), std::string::npos) << message;
 }
 
-TEST(DevicePreset, ErrorsInAFileNameThatFile) {
-  const std::string path = write_temp_file(
-      "device_preset_test_bad.toml", replace_once(kMinimalPreset, "ratio = 20.0\n[axis.selection.",
-                                                  "ratio = -20.0\n[axis.selection."));
+TEST(DevicePreset, ErrorsInAFileNameThatFileItsLineAndTheKey) {
+  const std::string text = replace_once(kMinimalPreset, "ratio = 20.0\n[axis.selection.",
+                                        "ratio = -20.0\n[axis.selection.");
+  const std::string path = write_temp_file("device_preset_test_bad.toml", text);
   const std::string message = error_of([&] { load_device_preset(path); });
-  EXPECT_EQ(message.rfind(path + ": axis.selection.transmission.ratio: ", 0), 0u) << message;
+  EXPECT_EQ(message.rfind(path + ":" + std::to_string(line_of(text, "ratio = -20.0")) +
+                              ": axis.selection.transmission.ratio: ",
+                          0),
+            0u)
+      << message;
 }
 
 TEST(DevicePreset, NameEndingInTomlIsReadAsAFileNotAnEmbeddedPreset) {

@@ -22,6 +22,7 @@
 #include "core/random.hpp"
 #include "gearbox/curve.hpp"
 #include "gearbox/gearbox_profile.hpp"
+#include "input_error_text.hpp"
 #include "io/embedded_presets.hpp"
 #include "io/gearbox_writer.hpp"
 
@@ -409,15 +410,15 @@ TEST(GearboxLoader, RejectsBadInputWithOneLineNamingTheFileAndKey) {
       {"negative stiffness",
        {{"wall_stiffness_n_per_m = 60000", "wall_stiffness_n_per_m = -1"}},
        "grid.wall_stiffness_n_per_m",
-       "expected a positive number in N/m, got -1"},
+       "expected a number in [1000, 500000] N/m, got -1"},
       {"negative damping",
        {{"damping_n_s_per_m = 5", "damping_n_s_per_m = -5"}},
        "gears[0].damping_n_s_per_m",
-       "non-negative"},
+       "expected a number in [0, 200] N*s/m, got -5"},
       {"negative sync impulse",
        {{"backlash_m = 0.0015", "backlash_m = 0.0015\nsync_impulse_n_s = -2"}},
        "gears[0].sync_impulse_n_s",
-       "non-negative"},
+       "expected a number in [0, 100] N*s, got -2"},
       {"nan number",
        {{"backlash_m = 0.001\n", "backlash_m = nan\n"}},
        "gears[1].backlash_m",
@@ -438,7 +439,7 @@ TEST(GearboxLoader, RejectsBadInputWithOneLineNamingTheFileAndKey) {
       {"knot not a number",
        {{"force_n = [0.0, 60.0, 30.0]", "force_n = [0.0, \"60\", 30.0]"}},
        "gears[0].push.force_n[1]",
-       "expected a number in N"},
+       "expected a number in [-300, 300] N, got the string \"60\""},
       {"curve short of the end stop",
        {{"[0.0, 0.016, 0.054]", "[0.0, 0.016, 0.05]"}},
        "gears[0].push.x_m",
@@ -539,7 +540,16 @@ TEST(GearboxLoader, RejectsBadInputWithOneLineNamingTheFileAndKey) {
   for (const BadInput& bad : cases) {
     SCOPED_TRACE(bad.label);
     const std::string text = apply(std::string(kMinimalProfile), bad);
-    expect_error_at([&] { parse(text); }, std::string(kOrigin) + ": " + bad.where, bad.what);
+    expect_error_at(
+        [&] {
+          try {
+            parse(text);
+          } catch (const InputError& error) {
+            // The line is checked by ErrorsNameTheLineOfTheKey.
+            throw InputError("", testing_support::without_line(error.what(), std::string(kOrigin)));
+          }
+        },
+        std::string(kOrigin) + ": " + bad.where, bad.what);
   }
 }
 

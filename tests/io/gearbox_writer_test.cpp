@@ -122,10 +122,11 @@ TEST(GearboxWriter, RoundTripsNumbersThatNeedEveryDigit) {
   GearboxProfile profile = load_gearbox_profile("c635");
   GearProfile& gear = profile.gears.front();
   // Values whose short decimal forms would not read back as the same double,
-  // a tiny and a huge one, and an integral value (must stay a number).
+  // a tiny one and one with nine significant digits (inside the keys'
+  // ranges), and an integral value (must stay a number).
   gear.damping_n_s_per_m = 0.1 + 0.2;
   gear.backlash_m = 1.0 / 3.0 * 1e-3;
-  gear.end_stop_stiffness_n_per_m = 123456789.0;
+  gear.end_stop_stiffness_n_per_m = 123456.789;
   gear.end_stop_damping_n_s_per_m = 4.9e-9;
   std::vector<double> x = gear.push.x();
   std::vector<double> y = gear.push.y();

@@ -8,6 +8,7 @@
 
 #include "core/input_error.hpp"
 #include "gearbox/gearbox_profile.hpp"
+#include "input_error_text.hpp"
 #include "io/csv_table.hpp"
 #include "io/embedded_presets.hpp"
 #include "io/gearbox_loader.hpp"
@@ -33,7 +34,9 @@ std::string error_of(Parse&& parse) {
   try {
     parse();
   } catch (const InputError& error) {
-    return error.what();
+    // These cases check the key path and the text; the line is checked by
+    // the io tests of the loaders' shared helpers.
+    return testing_support::without_line(error.what(), "x.toml");
   }
   return "";
 }
