@@ -8,6 +8,7 @@
 #include <system_error>
 
 #include "core/input_error.hpp"
+#include "core/value_range.hpp"
 #include "estimation/anti_spike.hpp"
 #include "estimation/foaw.hpp"
 
@@ -16,6 +17,16 @@ namespace gearshift::estimation {
 namespace {
 
 constexpr std::string_view kAntiSpikePrefix = "antispike+";
+
+// Plausible ranges of the keys (docs/stability.md). Positions are joint
+// radians in a session: a hand-driven lever moves at ~4 rad/s (a 1 m/s shift)
+// and the session's defaults are 20 rad/s and 2000 rad/s^2; the bounds leave
+// 50x and 500x. A noise bound of 1000 counts is a broken sensor; the counter
+// modulus of a 32-bit register is 2^32.
+constexpr ValueRange kNoiseBound = positive_up_to(1000.0, "encoder counts");
+constexpr ValueRange kMaxVelocity = positive_up_to(1000.0, "position units/s");
+constexpr ValueRange kMaxAcceleration = positive_up_to(1e6, "position units/s^2");
+constexpr ValueRange kWrapModulus = positive_up_to(4294967296.0, "encoder counts");
 
 // The spec in quotes on one line (a CLI argument may hold anything).
 std::string quoted(std::string_view text) {
@@ -49,13 +60,14 @@ class SpecParser {
     return static_cast<std::size_t>(parsed);
   }
 
-  double positive(std::string_view key, std::string_view value, std::string_view unit) const {
+  double number(std::string_view key, std::string_view value, const ValueRange& range) const {
     double parsed = 0.0;
     const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), parsed);
-    if (value.empty() || error != std::errc{} || end != value.data() + value.size() ||
-        !std::isfinite(parsed) || !(parsed > 0.0)) {
-      fail(std::string(key) + "=" + std::string(value) +
-           " is not allowed; expected a finite number > 0 in " + std::string(unit));
+    if (value.empty() || error != std::errc{} || end != value.data() + value.size()) {
+      fail(std::string(key) + ": expected " + describe(range) + ", got " + quoted(value));
+    }
+    if (!range.contains(parsed)) {
+      fail(std::string(key) + ": " + out_of_range(range, parsed));
     }
     return parsed;
   }
@@ -178,16 +190,16 @@ EstimatorConfig parse_estimator_spec(std::string_view spec, std::string_view whe
           n_min_given = true;
           break;
         case 2:
-          noise_counts = parser.positive(key, value, "encoder counts");
+          noise_counts = parser.number(key, value, kNoiseBound);
           break;
         case 3:
-          config.max_velocity = parser.positive(key, value, "position units/s");
+          config.max_velocity = parser.number(key, value, kMaxVelocity);
           break;
         case 4:
-          config.max_acceleration = parser.positive(key, value, "position units/s^2");
+          config.max_acceleration = parser.number(key, value, kMaxAcceleration);
           break;
         default:
-          config.wrap_modulus = parser.positive(key, value, "encoder counts") * resolution;
+          config.wrap_modulus = parser.number(key, value, kWrapModulus) * resolution;
           break;
       }
       if (comma == std::string_view::npos) {

@@ -12,10 +12,10 @@
 // Keys (no spaces; each at most once):
 //   n=INT      FOAW n_max, 1..64                       (foaw-* only; default 20)
 //   nmin=INT   FOAW n_min, 1..n                        (foaw-* only; default 1)
-//   d=COUNTS   noise bound in encoder counts, > 0      (foaw-* or antispike+; default 1)
-//   vmax=V     physical maximum velocity, position units/s, > 0     (antispike+ only)
-//   amax=A     physical maximum acceleration, position units/s^2, > 0 (antispike+ only)
-//   wrap=COUNTS  encoder counter modulus in counts, > 0 (antispike+ only; default: off)
+//   d=COUNTS   noise bound in encoder counts, (0, 1000]  (foaw-* or antispike+; default 1)
+//   vmax=V     physical maximum velocity, position units/s, (0, 1000]     (antispike+ only)
+//   amax=A     physical maximum acceleration, position units/s^2, (0, 1e6] (antispike+ only)
+//   wrap=COUNTS  encoder counter modulus in counts, (0, 2^32] (antispike+ only; default: off)
 //
 // vmax and amax default to infinity (no limit) when not given; the caller
 // supplies the device's physical maxima then. d and wrap are counts and are
@@ -39,7 +39,7 @@ enum class EstimatorKind { BackwardDifference, FoawEndFit, FoawBestFit };
 // The syntax above in one line, for error messages and --help.
 inline constexpr std::string_view kEstimatorSpecSyntax =
     "[antispike+]bd|foaw-end|foaw-best[:key=value,...] with keys n (1..64), nmin (1..n), "
-    "d (counts, > 0), vmax, amax, wrap (counts, > 0)";
+    "d (counts, (0, 1000]), vmax ((0, 1000]), amax ((0, 1e6]), wrap (counts, (0, 2^32])";
 
 struct EstimatorConfig {
   EstimatorKind kind{EstimatorKind::BackwardDifference};

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "core/input_error.hpp"
+#include "core/value_range.hpp"
 
 namespace gearshift::stability {
 
@@ -19,23 +21,61 @@ constexpr Named kNames[] = {{MethodKind::None, "none"},         {MethodKind::Fix
                             {MethodKind::Adaptive, "adaptive"}, {MethodKind::Tdpa, "tdpa"},
                             {MethodKind::Mbpa, "mbpa"},         {MethodKind::Mmbpa, "mmbpa"}};
 
-double parse_number(std::string_view text, std::string_view where, std::string_view spec,
-                    std::string_view key) {
-  double value = 0.0;
-  const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  if (ec != std::errc{} || ptr != end || !std::isfinite(value)) {
-    throw InputError(std::string(where), "'" + std::string(spec) + "': " + std::string(key) +
-                                             " must be a finite number, got '" + std::string(text) +
-                                             "'");
-  }
-  return value;
-}
+// The plausible range of every parameter, by "method:key" (docs/stability.md
+// lists them with these reasons). The parser does not know the device: what
+// a device's damping and rate allow is the session's judgement (its checks),
+// and a bound from Colgate's b > KT/2 + |B| would refuse the 5-60 N s/m that
+// the hand's own damping makes work (docs/stability.md, "Parameter ranges").
+constexpr ValueRange kVirtualDamping{.min = 0.0, .max = 200.0, .unit = "N s/m"};
+constexpr KeyRange kMethodRanges[] = {
+    // The grips' own damping is 5-30 N s/m and the gears' identified 5-30 N s/m;
+    // 200 N s/m already takes 100 N at a 0.5 m/s shift.
+    {"fixed:b", kVirtualDamping},
+    {"adaptive:free", kVirtualDamping},
+    {"adaptive:gN", kVirtualDamping},
+    // alpha_max: default 50, 200 tried on the gearbox; 1000 leaves 5x.
+    {"tdpa:amax", positive_up_to(1000.0, "N s/m")},
+    {"tdpa:vmin", {.min = 1e-6, .max = 0.1, .unit = "m/s"}},
+    // The energy cap: default 1 mJ, a press's stored energy is ~10 mJ.
+    {"tdpa:cap", {.min = 0.0, .max = 1.0, .unit = "J"}},
+    // The device's own damping at the knob is 0.38-0.57 N s/m on the presets;
+    // a credit above the device's damping is not passive (docs/stability.md).
+    {"tdpa:credit", {.min = 0.0, .max = 10.0, .unit = "N s/m"}},
+    {"tdpa:step", positive_up_to(10.0, "N")},
+    {"tdpa:stepfrac", positive_up_to(1.0, "")},
+    // The MBPA memory: 8192 cells; wider than 1 mm a cell loses the wall's shape.
+    {"mbpa:cell", positive_up_to(1e-3, "m")},
+};
 
 void require(bool ok, std::string_view where, std::string_view spec, const std::string& what) {
   if (!ok) {
     throw InputError(std::string(where), "'" + std::string(spec) + "': " + what);
   }
+}
+
+// The value of `key` (written `text`) inside the range of `parameter`.
+double parse_number(std::string_view text, std::string_view where, std::string_view spec,
+                    std::string_view key, std::string_view parameter) {
+  const ValueRange* range = nullptr;
+  for (const KeyRange& entry : kMethodRanges) {
+    if (entry.key == parameter) {
+      range = &entry.range;
+    }
+  }
+  if (range == nullptr) {
+    throw std::logic_error("no range for method parameter " + std::string(parameter));
+  }
+  double value = 0.0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (text.empty() || ec != std::errc{} || ptr != end) {
+    require(
+        false, where, spec,
+        std::string(key) + ": expected " + describe(*range) + ", got '" + std::string(text) + "'");
+  }
+  require(range->contains(value), where, spec,
+          std::string(key) + ": " + out_of_range(*range, value));
+  return value;
 }
 
 }  // namespace
@@ -50,6 +90,8 @@ const std::vector<std::string>& method_names() {
   }();
   return names;
 }
+
+RangeTable method_parameter_ranges() { return kMethodRanges; }
 
 const char* to_string(MethodKind kind) noexcept {
   for (const Named& n : kNames) {
@@ -106,22 +148,20 @@ MethodSpec parse_method_spec(std::string_view spec, std::string_view where,
         break;
       case MethodKind::Fixed: {
         require(key == "b", where, spec, bad_key + "b");
-        out.fixed_damping_n_s_per_m = parse_number(text, where, spec, key);
-        require(out.fixed_damping_n_s_per_m >= 0.0, where, spec, "b must be >= 0 N s/m");
+        out.fixed_damping_n_s_per_m = parse_number(text, where, spec, key, "fixed:b");
         break;
       }
       case MethodKind::Adaptive: {
-        const double value = parse_number(text, where, spec, key);
-        require(value >= 0.0, where, spec, std::string(key) + " must be >= 0 N s/m");
         if (key == "free") {
-          out.adaptive.free_n_s_per_m = value;
+          out.adaptive.free_n_s_per_m = parse_number(text, where, spec, key, "adaptive:free");
         } else if (key.size() >= 2 && key[0] == 'g') {
           int index = -1;
           const auto [ptr, ec] = std::from_chars(key.data() + 1, key.data() + key.size(), index);
           require(ec == std::errc{} && ptr == key.data() + key.size() && index >= 0 &&
                       index < static_cast<int>(kMaxDampingContexts),
                   where, spec, bad_key + "free or g0..g" + std::to_string(kMaxDampingContexts - 1));
-          out.adaptive.per_context_n_s_per_m[static_cast<std::size_t>(index)] = value;
+          out.adaptive.per_context_n_s_per_m[static_cast<std::size_t>(index)] =
+              parse_number(text, where, spec, key, "adaptive:gN");
         } else {
           require(false, where, spec,
                   bad_key + "free or g0..g" + std::to_string(kMaxDampingContexts - 1));
@@ -136,26 +176,22 @@ MethodSpec parse_method_spec(std::string_view spec, std::string_view where,
               text == "ve" ? EnergyReference::VirtualEnvironment : EnergyReference::Zero;
           break;
         }
-        const double value = parse_number(text, where, spec, key);
+        const auto value = [&](std::string_view parameter) {
+          return parse_number(text, where, spec, key, parameter);
+        };
         if (key == "amax") {
-          require(value > 0.0, where, spec, "amax must be > 0 N s/m");
-          out.tdpa.max_damping_n_s_per_m = value;
+          out.tdpa.max_damping_n_s_per_m = value("tdpa:amax");
         } else if (key == "vmin") {
-          require(value > 0.0, where, spec, "vmin must be > 0 m/s");
-          out.tdpa.velocity_floor_m_s = value;
+          out.tdpa.velocity_floor_m_s = value("tdpa:vmin");
         } else if (key == "cap") {
-          require(value >= 0.0, where, spec, "cap must be >= 0 J");
-          out.tdpa.energy_cap_j = value;
+          out.tdpa.energy_cap_j = value("tdpa:cap");
         } else if (key == "credit") {
-          require(value >= 0.0, where, spec, "credit must be >= 0 N s/m");
-          out.tdpa.damping_credit_n_s_per_m = value;
+          out.tdpa.damping_credit_n_s_per_m = value("tdpa:credit");
           out.tdpa_credit_given = true;
         } else if (key == "step") {
-          require(value > 0.0, where, spec, "step must be > 0 N");
-          out.tdpa.max_force_step_n = value;
+          out.tdpa.max_force_step_n = value("tdpa:step");
         } else if (key == "stepfrac") {
-          require(value > 0.0, where, spec, "stepfrac must be > 0");
-          out.tdpa.max_force_step_fraction = value;
+          out.tdpa.max_force_step_fraction = value("tdpa:stepfrac");
         } else {
           require(false, where, spec, bad_key + "amax, vmin, cap, credit, step, stepfrac or ref");
         }
@@ -164,9 +200,7 @@ MethodSpec parse_method_spec(std::string_view spec, std::string_view where,
       case MethodKind::Mbpa:
       case MethodKind::Mmbpa: {
         require(key == "cell", where, spec, bad_key + "cell");
-        const double value = parse_number(text, where, spec, key);
-        require(value > 0.0 && value <= 1e-3, where, spec, "cell must be in (0, 1e-3] m");
-        out.mbpa.cell_width_m = value;
+        out.mbpa.cell_width_m = parse_number(text, where, spec, key, "mbpa:cell");
         out.mbpa_cell_given = true;
         break;
       }

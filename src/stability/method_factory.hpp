@@ -16,7 +16,9 @@
 // Keys: amax = alpha_max (N s/m), vmin = velocity floor (m/s), cap = energy
 // cap (J), credit = device damping credit (N s/m; default 0, the
 // conservative choice: the display's own work then never exceeds zero), step = PC force slew per
-// sample (N), cell = MBPA memory cell (m). Anything else is an InputError naming the spec.
+// sample (N), cell = MBPA memory cell (m). Each value has a plausible range
+// (method_parameter_ranges(), docs/stability.md); anything else is an
+// InputError naming the spec, the key and the range.
 #pragma once
 
 #include <memory>
@@ -25,6 +27,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/value_range.hpp"
 #include "stability/adaptive_damping.hpp"
 #include "stability/axis_method.hpp"
 #include "stability/mbpa.hpp"
@@ -34,6 +37,10 @@
 namespace gearshift::stability {
 
 enum class MethodKind { None, Fixed, Adaptive, Tdpa, Mbpa, Mmbpa };
+
+// The plausible range of each parameter, by "method:key" ("fixed:b",
+// "adaptive:gN" for g0..g15, "mbpa:cell" also for mmbpa).
+RangeTable method_parameter_ranges();
 
 // The method names in the order of docs/stability.md.
 const std::vector<std::string>& method_names();

@@ -3,4 +3,5 @@ gearshift_test(gearshift_stability_tests
     passivity_check_test.cpp
     port_energy_test.cpp
     methods_test.cpp
+    method_ranges_test.cpp
   LIBS gearshift_stability)

@@ -109,12 +109,18 @@ TEST(MethodSpec, BadSpecsNameTheSpecAndWhatWasExpected) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"tdp", "expected one of none, fixed, adaptive, tdpa, mbpa, mmbpa"},
       {"none:b=1", "takes no parameters"},
-      {"fixed:b=-1", "b must be >= 0"},
+      {"fixed:b=-1", "b: expected a number in [0, 200] N s/m, got -1"},
+      {"fixed:b=1e4", "b: expected a number in [0, 200] N s/m, got 10000"},
+      {"fixed:b=nan", "b: expected a number in [0, 200] N s/m, got nan"},
+      {"adaptive:g2=1e308", "g2: expected a number in [0, 200] N s/m, got 1e+308"},
+      {"tdpa:amax=0", "amax: expected a number in (0, 1000] N s/m, got 0"},
+      {"tdpa:credit=1e308", "credit: expected a number in [0, 10] N s/m"},
+      {"tdpa:stepfrac=2", "stepfrac: expected a number in (0, 1], got 2"},
       {"fixed:c=1", "unknown key 'c'"},
-      {"tdpa:amax=abc", "must be a finite number"},
+      {"tdpa:amax=abc", "amax: expected a number in (0, 1000] N s/m, got 'abc'"},
       {"tdpa:ref=up", "ref must be 've' or 'zero'"},
       {"adaptive:g99=1", "g0..g15"},
-      {"mmbpa:cell=0", "cell must be in"},
+      {"mmbpa:cell=0", "cell: expected a number in (0, 0.001] m, got 0"},
       {"mbpa:", "expected key=value"},
   };
   for (const auto& [spec, message] : cases) {
