@@ -8,6 +8,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/input_error.hpp"
+#include "core/value_range.hpp"
+
 namespace gearshift::app {
 
 using Action = std::function<int()>;
@@ -37,6 +40,15 @@ inline CLI::Validator non_negative_integer() {
                    : "expected a non-negative integer, got '" + text + "'";
       },
       "UINT");
+}
+
+// A numeric option's value inside its plausible range, else the one line
+// "--option: expected a number in [LO, HI] UNIT, got VALUE" (exit status 2).
+inline double require_in_range(const char* option, double value, const ValueRange& range) {
+  if (!range.contains(value)) {
+    throw InputError(option, out_of_range(range, value));
+  }
+  return value;
 }
 
 // Exit statuses shared by all commands.

@@ -96,9 +96,10 @@ std::string url_host(const std::string& address) {
 }
 
 int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
-  if (duration_given && !(std::isfinite(args.duration_s) && args.duration_s > 0.0)) {
-    throw InputError("--duration",
-                     fmt::format("expected a positive number of seconds, got {}", args.duration_s));
+  // At most a day on the wall clock; without --duration it runs until Ctrl-C.
+  constexpr ValueRange kServeDuration = positive_up_to(86400.0, "s");
+  if (duration_given) {
+    require_in_range("--duration", args.duration_s, kServeDuration);
   }
   if (token_given) {
     check_token(args.server.token);

@@ -25,6 +25,19 @@
 namespace gearshift::app {
 namespace {
 
+// Plausible ranges of the options the session's experiments do not check
+// themselves. The stiffness and damping of a wall as the wall experiment
+// bounds them (session/stability_experiments.cpp): 1e7 N/m is 50 times the
+// stiffest gearbox wall (200 N/mm, DOMAIN.md 3); the check's B may be
+// negative (Colgate's |B|).
+constexpr ValueRange kCheckStiffness{.min = 0.0, .max = 1e7, .unit = "N/m"};
+constexpr ValueRange kCheckDamping{.min = -1e4, .max = 1e4, .unit = "N s/m"};
+constexpr ValueRange kSearchStiffness = positive_up_to(1e7, "N/m");
+// A device's own damping at the knob: 0.38-0.57 N s/m on the presets; 1e4 N s/m
+// is what a wall's damping may be.
+constexpr ValueRange kDeviceDamping{.min = 0.0, .max = 1e4, .unit = "N s/m"};
+constexpr ValueRange kZwidthDeviceDamping = positive_up_to(1e4, "N s/m");
+
 struct WallArgs {
   session::WallExperimentOptions options;
   double rate_hz{0.0};
@@ -124,6 +137,8 @@ void add_compare(CLI::App* parent, Action& action) {
       args->options.rate_hz = args->rate_hz;
     }
     action = [args, fixed]() {
+      require_in_range("--fixed-damping", *fixed,
+                       *find_key_range(stability::method_parameter_ranges(), "fixed:b"));
       const auto rows = session::run_comparison(args->options, *fixed);
       if (args->json) {
         nlohmann::json out = nlohmann::json::array();
@@ -174,6 +189,8 @@ void add_limit(CLI::App* parent, Action& action) {
       args->options.rate_hz = args->rate_hz;
     }
     action = [args, range]() {
+      require_in_range("--from", range->first, kSearchStiffness);
+      require_in_range("--to", range->second, kSearchStiffness);
       const session::StiffnessSearch s =
           session::max_stable_wall_stiffness(args->options, range->first, range->second);
       const double colgate =
@@ -285,10 +302,7 @@ void add_zwidth(CLI::App* parent, Action& action) {
       stability::PortEnergyConfig config;
       config.device_damping_n_s_per_m =
           args->port.device_damping.value_or(device.damping_n_s_per_m);
-      if (!(config.device_damping_n_s_per_m > 0.0) ||
-          !std::isfinite(config.device_damping_n_s_per_m)) {
-        throw InputError("--device-damping", "expected a positive damping in N s/m");
-      }
+      require_in_range("--device-damping", config.device_damping_n_s_per_m, kZwidthDeviceDamping);
       config.rate_hz = device.rate_hz;
       config.delay_cycles = args->port.delay_cycles;
       config.max_fraction_of_nyquist =
@@ -384,15 +398,11 @@ void add_check(CLI::App* parent, Action& action) {
       const PortDevice device =
           port_device(args->port.device, rate_given ? std::optional<double>(args->port.rate_hz)
                                                     : std::optional<double>());
-      if (!std::isfinite(args->stiffness) || args->stiffness < 0.0) {
-        throw InputError("--stiffness", "expected a wall stiffness >= 0 N/m");
-      }
-      if (!std::isfinite(args->damping)) {
-        throw InputError("--damping", "expected a finite wall damping in N s/m");
-      }
+      require_in_range("--stiffness", args->stiffness, kCheckStiffness);
+      require_in_range("--damping", args->damping, kCheckDamping);
       const std::optional<double>& override_b = args->port.device_damping;
-      if (override_b && (!std::isfinite(*override_b) || *override_b < 0.0)) {
-        throw InputError("--device-damping", "expected a device damping >= 0 N s/m");
+      if (override_b) {
+        require_in_range("--device-damping", *override_b, kDeviceDamping);
       }
       stability::PassivityQuery q;
       q.device_damping_n_s_per_m = override_b.value_or(device.damping_n_s_per_m);

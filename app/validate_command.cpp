@@ -149,9 +149,11 @@ void add_validate_command(CLI::App& parent, Action& action) {
     const bool has_limit = cmd->count("--max-rms-percent") > 0;
     const bool has_travel_limit = cmd->count("--max-travel-rms-percent") > 0;
     action = [args, has_limit, has_travel_limit]() {
-      const auto check_limit = [](bool given, double percent, const char* option) {
-        if (given && (!std::isfinite(percent) || percent <= 0.0)) {
-          throw InputError(option, "expected a positive percentage, e.g. 3.2");
+      // A limit beyond 100 % of the peak force accepts any profile.
+      constexpr ValueRange kPercent = positive_up_to(100.0, "% (e.g. 3.2)");
+      const auto check_limit = [&](bool given, double percent, const char* option) {
+        if (given) {
+          require_in_range(option, percent, kPercent);
         }
       };
       check_limit(has_limit, args->max_rms_percent, "--max-rms-percent");

@@ -637,13 +637,13 @@ TEST(Cli, ValidateReportsEveryGearOfTheRecording) {
   EXPECT_EQ(strict_travel.status, 1) << strict_travel.err;
   // A bound it meets: exit 0, and the JSON says which limits were asked for.
   const CliResult lenient = run_cli({"validate", "--profile", "c514", "--recording", rec.string(),
-                                     "--max-travel-rms-percent", "1000", "--json"});
+                                     "--max-travel-rms-percent", "100", "--json"});
   ASSERT_EQ(lenient.status, 0) << lenient.err;
   const nlohmann::json lj = nlohmann::json::parse(lenient.out);
   EXPECT_TRUE(lj["max_rms_percent"].is_null());
-  EXPECT_EQ(lj["max_travel_rms_percent"].get<double>(), 1000.0);
+  EXPECT_EQ(lj["max_travel_rms_percent"].get<double>(), 100.0);
   EXPECT_TRUE(lj["within_limit"].get<bool>());
-  EXPECT_LE(lj["worst_travel_rms_percent"].get<double>(), 1000.0);
+  EXPECT_LE(lj["worst_travel_rms_percent"].get<double>(), 100.0);
   expect_one_line_error(run_cli({"validate", "--profile", "c514", "--recording", rec.string(),
                                  "--max-travel-rms-percent", "-1"}),
                         "--max-travel-rms-percent");
