@@ -1,6 +1,7 @@
 // gearshift gearbox list | show NAME|FILE | check FILE [--device PRESET]
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
@@ -11,7 +12,7 @@
 #include "gearbox/gearbox_profile.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
-#include "kinematics/spherical_lever.hpp"
+#include "session/simulation_session.hpp"
 #include "sim/lever_model.hpp"
 
 namespace gearshift::app {
@@ -152,17 +153,15 @@ void print_selection(const gearbox::GearboxProfile& profile) {
       profile.grid.neutral_lane_half_width_m * 1e3, profile.grid.gate_half_width_m * 1e3);
 }
 
-// Largest |selection| and |engagement| the device's joint limits allow at the knob.
+// The profile against the device: its strokes must fit the workspace (an
+// InputError otherwise); a force budget below the profile's peak is a warning.
 void check_against_device(const gearbox::GearboxProfile& profile, const std::string& device) {
   const sim::LeverModel model = io::load_device_preset(device);
-  const kinematics::SphericalLever lever(model.geometry);
-  const sim::JointLimitParams& sel = model.axes[0].limits;
-  const sim::JointLimitParams& eng = model.axes[1].limits;
-  const double max_selection = std::min(std::abs(lever.knob_coordinates({sel.min_rad, 0.0}).x),
-                                        std::abs(lever.knob_coordinates({sel.max_rad, 0.0}).x));
-  const double max_engagement = std::min(std::abs(lever.knob_coordinates({0.0, eng.min_rad}).y),
-                                         std::abs(lever.knob_coordinates({0.0, eng.max_rad}).y));
-  io::check_gearbox_fits_workspace(profile, max_selection, max_engagement);
+  session::check_gearbox_fits_device(profile, model);
+  const std::string warning = session::force_budget_warning(profile, model);
+  if (!warning.empty()) {
+    std::fprintf(stderr, "gearshift: warning: %s\n", warning.c_str());
+  }
 }
 
 }  // namespace

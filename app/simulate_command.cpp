@@ -86,6 +86,17 @@ void print_gearbox_summary(const session::SimulationResult& r) {
       r.violations.wall_penetration);
 }
 
+void print_checks(const session::SessionChecks& c) {
+  fmt::print("checks: rendered force {} ({:.1f} N of {:.1f} N asked",
+             c.rendered_force ? "ok" : "FAILED", c.delivered_force_n, c.requested_force_n);
+  if (c.has_gearbox) {
+    fmt::print("), interlock {} (wall penetrations below the force limits {})\n",
+               c.interlock ? "ok" : "FAILED", c.wall_penetration_below_limit);
+  } else {
+    fmt::print(")\n");
+  }
+}
+
 void print_summary(const session::SimulationResult& r) {
   fmt::print("gearshift simulate: device {} | {:.0f} Hz control, {} physics sub-steps | {} time\n",
              r.device, r.control_rate_hz, r.physics_substeps,
@@ -117,6 +128,7 @@ void print_summary(const session::SimulationResult& r) {
       r.ticks, r.sim_time_s, r.wall_time_s, r.realtime_factor, r.overruns, r.telemetry_dropped);
   fmt::print("max knob force {:.1f} N (hand {:.1f} N), final knob {} mm, fault: {}\n",
              r.max_knob_force_n, r.max_operator_force_n, mm(r.final_knob_position_m), r.fault);
+  print_checks(r.checks);
   if (!r.log_path.empty()) {
     fmt::print("log: {} ({} rows)\n", r.log_path, r.samples_logged);
   }
@@ -236,6 +248,12 @@ void add_simulate_command(CLI::App& parent, Action& action) {
       std::fflush(stdout);
       if (result.stopped_early) {
         return kExitInterrupted;
+      }
+      // A session that rendered nothing or broke its interlock is no success.
+      if (!result.checks.passed()) {
+        std::fprintf(stderr, "gearshift: simulate: %s\n",
+                     session::failed_check_message(result.checks).c_str());
+        return kExitFault;
       }
       return result.fault == "none" ? kExitOk : kExitFault;
     };

@@ -43,14 +43,10 @@ control::ControlConfig make_control_config(const sim::LeverModel& model,
                                            const device::DeviceCapabilities& caps, double rate_hz) {
   control::ControlConfig config{};
   config.rate_hz = rate_hz;
-  const double radius = caps.geometry.radius_m();
-  double knob_force_limit = kMaxKnobForceN;
   for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-    const double peak = caps.axes[i].peak_joint_torque_nm();
-    config.limits.max_joint_torque_nm[i] = peak;
-    knob_force_limit = std::min(knob_force_limit, kForceHeadroom * peak / radius);
+    config.limits.max_joint_torque_nm[i] = caps.axes[i].peak_joint_torque_nm();
   }
-  config.limits.max_knob_force_n = knob_force_limit;
+  config.limits.max_knob_force_n = knob_force_budget_n(caps);
   config.limits.ramp_in_s = kRampInS;
   for (std::size_t i = 0; i < device::kAxisCount; ++i) {
     config.limits.max_torque_rate_nm_per_s[i] = caps.axes[i].peak_joint_torque_nm() / kTorqueRiseS;
@@ -85,6 +81,87 @@ std::string axis_method_spec(const SimulationOptions& options, const std::string
 }
 
 }  // namespace
+
+double knob_force_budget_n(const device::DeviceCapabilities& caps) {
+  const double radius = caps.geometry.radius_m();
+  double budget_n = kMaxKnobForceN;
+  for (std::size_t i = 0; i < device::kAxisCount; ++i) {
+    budget_n = std::min(budget_n, kForceHeadroom * caps.axes[i].peak_joint_torque_nm() / radius);
+  }
+  return budget_n;
+}
+
+double profile_peak_force_n(const gearbox::GearboxProfile& profile) {
+  double peak_n =
+      std::max(profile.selection.crossgate.peak_abs(), profile.selection.reverse.peak_abs());
+  for (const gearbox::GearProfile& gear : profile.gears) {
+    peak_n = std::max({peak_n, gear.push.peak_abs(), gear.pull.peak_abs()});
+  }
+  return peak_n;
+}
+
+std::string force_budget_warning(const gearbox::GearboxProfile& profile,
+                                 const sim::LeverModel& model) {
+  const double budget_n = knob_force_budget_n(model.capabilities());
+  const double peak_n = profile_peak_force_n(profile);
+  if (budget_n >= peak_n) {
+    return {};
+  }
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "device %s gives at most %.1f N per knob axis, below the profile's peak force of "
+                "%.1f N: forces above it are clipped, and a hand can push through the walls",
+                model.name.c_str(), budget_n, peak_n);
+  return line;
+}
+
+SessionChecks judge_session(double requested_force_n, double delivered_force_n,
+                            double profile_peak_force_n,
+                            const render::GearboxViolations* violations,
+                            std::uint32_t wall_penetration_below_limit) {
+  SessionChecks checks;
+  checks.requested_force_n = requested_force_n;
+  checks.delivered_force_n = delivered_force_n;
+  checks.reference_force_n = profile_peak_force_n > 0.0
+                                 ? std::min(requested_force_n, profile_peak_force_n)
+                                 : requested_force_n;
+  // A non-finite figure (NaN compares false) fails too.
+  checks.rendered_force = !(requested_force_n >= kSubstantialForceN) ||
+                          delivered_force_n >= kMinDeliveredFraction * checks.reference_force_n;
+  if (!std::isfinite(requested_force_n) || !std::isfinite(delivered_force_n)) {
+    checks.rendered_force = false;
+  }
+  if (violations != nullptr) {
+    checks.has_gearbox = true;
+    checks.two_gears = violations->two_gears;
+    checks.gate_crossing_engaged = violations->gate_crossing_engaged;
+    checks.wall_penetration_below_limit = wall_penetration_below_limit;
+    checks.interlock = checks.two_gears == 0 && checks.gate_crossing_engaged == 0 &&
+                       wall_penetration_below_limit == 0;
+  }
+  return checks;
+}
+
+std::string failed_check_message(const SessionChecks& c) {
+  char line[320];
+  if (!c.rendered_force) {
+    std::snprintf(line, sizeof line,
+                  "check rendered_force failed: the device was commanded at most %.3g N where the "
+                  "session asked for %.3g N (expected at least %.0f %% of %.3g N)",
+                  c.delivered_force_n, c.requested_force_n, 100.0 * kMinDeliveredFraction,
+                  c.reference_force_n);
+    return line;
+  }
+  if (!c.interlock) {
+    std::snprintf(line, sizeof line,
+                  "check interlock failed: two gears engaged in %u ticks, gate crossed while "
+                  "engaged %u times, a wall penetrated beyond the allowed depth in %u ticks while "
+                  "the device was below its force limits (expected 0 each)",
+                  c.two_gears, c.gate_crossing_engaged, c.wall_penetration_below_limit);
+    return line;
+  }
+  return {};
+}
 
 double resolve_control_rate(const sim::LeverModel& model, std::optional<double> rate_hz) {
   const device::DeviceCapabilities caps = model.capabilities();
@@ -149,8 +226,19 @@ class SessionHook final : public control::CycleHook {
       summary.peak_operator_force_n = std::max(summary.peak_operator_force_n, hand);
       summary.final_knob_position_m = counters.last_knob_position_m;
     }
+    max_requested_force_n =
+        std::max(max_requested_force_n, norm(rig_.loop().last_sample().rendered_force_n));
     if (render::GearboxRenderer* gearbox = rig_.gearbox_renderer()) {
       track_gears(*gearbox, counters);
+      // A wall let the knob through although the device had force left: not
+      // at its knob-force or joint-torque limit this tick.
+      const std::uint8_t flags = rig_.loop().last_sample().flags;
+      const bool at_limit =
+          (flags & (control::kFlagForceClamped | control::kFlagTorqueClamped)) != 0;
+      if (!at_limit &&
+          gearbox->last().deepest_penetration_m > gearbox->profile().grid.allowed_penetration_m) {
+        ++wall_penetration_below_limit;
+      }
     }
     if (wait_for_logger_) {
       control::TelemetryRing& ring = rig_.telemetry();
@@ -164,6 +252,10 @@ class SessionHook final : public control::CycleHook {
   void set_paced(bool paced) noexcept { paced_ = paced; }
 
   double max_operator_force_n{0.0};
+  double max_requested_force_n{0.0};  // largest |renderer output|
+  // Ticks with a wall penetrated too deep while the device was below its
+  // force limits (SessionChecks).
+  std::uint32_t wall_penetration_below_limit{0};
   // Gearbox statistics; capacities are reserved before the run.
   std::vector<int> engaged_sequence;            // gear indices as they became engaged
   std::vector<double> peak_engagement_force_n;  // per gear index
@@ -571,6 +663,10 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
     }
     result.violations = rig.gearbox_renderer()->violations();
   }
+  result.checks =
+      judge_session(hook.max_requested_force_n, result.max_knob_force_n,
+                    profile ? profile_peak_force_n(*profile) : 0.0,
+                    profile ? &result.violations : nullptr, hook.wall_penetration_below_limit);
   return result;
 }
 
@@ -656,7 +752,26 @@ nlohmann::json to_json(const SimulationResult& r) {
        {{"two_gears", r.violations.two_gears},
         {"gate_crossing_engaged", r.violations.gate_crossing_engaged},
         {"wall_penetration", r.violations.wall_penetration}}},
+      {"checks", to_json(r.checks)},
       {"steps", steps}};
+}
+
+nlohmann::json to_json(const SessionChecks& c) {
+  using nlohmann::json;
+  json checks = {{"passed", c.passed()},
+                 {"rendered_force",
+                  {{"passed", c.rendered_force},
+                   {"requested_n", c.requested_force_n},
+                   {"delivered_n", c.delivered_force_n},
+                   {"reference_n", c.reference_force_n},
+                   {"min_fraction", kMinDeliveredFraction}}}};
+  checks["interlock"] = c.has_gearbox
+                            ? json{{"passed", c.interlock},
+                                   {"two_gears", c.two_gears},
+                                   {"gate_crossing_engaged", c.gate_crossing_engaged},
+                                   {"wall_penetration_below_limit", c.wall_penetration_below_limit}}
+                            : json(nullptr);
+  return checks;
 }
 
 }  // namespace gearshift::session

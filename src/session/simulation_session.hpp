@@ -115,6 +115,18 @@ Vec2 knob_reach_m(const sim::LeverModel& model);
 // workspace at the knob (io::check_gearbox_fits_workspace).
 void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
                                const sim::LeverModel& model);
+// The force each knob axis may be given: kForceHeadroom of the weaker
+// joint's peak torque at the knob, at most 150 N (the safety envelope's
+// max_knob_force_n, per axis).
+double knob_force_budget_n(const device::DeviceCapabilities& caps);
+// The largest |force| of any of the profile's curves (its knots).
+double profile_peak_force_n(const gearbox::GearboxProfile& profile);
+// A one-line warning when the device's force budget at the knob is below
+// the profile's peak force (the profile is rendered clipped, and a hand can
+// push through its walls at the limit), else empty. `gearbox check --device`
+// prints it; the profile is still accepted.
+std::string force_budget_warning(const gearbox::GearboxProfile& profile,
+                                 const sim::LeverModel& model);
 // Time the lever is left to settle after the maneuver when no duration is given.
 inline constexpr double kSettleTimeS = 0.5;
 inline constexpr double kMaxPacedStretch = 4.0;
@@ -180,6 +192,53 @@ struct GearPeak {
   double peak_engagement_force_n{0.0};  // largest commanded engagement force while moving it
 };
 
+// What a session checks about itself after the run, so that one that
+// rendered nothing or broke its gearbox's interlock does not pass for a
+// success (docs/safety.md, "Session checks"; `simulate` exits with status 1).
+struct SessionChecks {
+  // Rendered force. requested: the largest force the renderer asked for;
+  // delivered: the largest the device was commanded; reference: what the
+  // delivered force is judged against, the request or, with a gearbox, the
+  // profile's own peak (its knots) when that is smaller (a hand pushing deep
+  // into a wall asks for more than any device gives). Judged only when the
+  // request was substantial (kSubstantialForceN).
+  double requested_force_n{0.0};
+  double delivered_force_n{0.0};
+  double reference_force_n{0.0};
+  bool rendered_force{true};
+  // The interlock, with a gearbox: two gears engaged, the plane changed
+  // while a gear was engaged, and ticks with a wall penetrated beyond the
+  // allowed depth while the device was below its knob-force and joint-torque
+  // limits (it could have pushed harder: the wall or its method let the knob
+  // through). A device at its limit, overpowered by the hand, counts in the
+  // renderer's wall_penetration only: a limit of the device, which
+  // `gearbox check --device` warns about, not a failure of the session.
+  bool has_gearbox{false};
+  std::uint32_t two_gears{0};
+  std::uint32_t gate_crossing_engaged{0};
+  std::uint32_t wall_penetration_below_limit{0};
+  bool interlock{true};
+
+  bool passed() const noexcept { return rendered_force && interlock; }
+};
+
+// Below this the session asked for no force worth judging (a hold in free
+// space); the shipped profiles' detent crests alone are 9-14 N.
+inline constexpr double kSubstantialForceN = 5.0;
+// The delivered force must reach this fraction of the reference: a device
+// that cannot give a quarter of a profile's peak renders no recognisable
+// synchronizer or wall (assumption; thesis-dc gives 0.6 of C635's 93 N).
+inline constexpr double kMinDeliveredFraction = 0.25;
+
+// The checks from the run's figures (`profile_peak_force_n` <= 0 without a
+// gearbox). Pure: the session and the tests share it.
+SessionChecks judge_session(double requested_force_n, double delivered_force_n,
+                            double profile_peak_force_n,
+                            const render::GearboxViolations* violations,
+                            std::uint32_t wall_penetration_below_limit);
+// One line naming the first failed check and its figures, empty when all pass.
+std::string failed_check_message(const SessionChecks& checks);
+
 struct SimulationResult {
   std::string device;
   std::string device_description;
@@ -216,6 +275,7 @@ struct SimulationResult {
   std::vector<std::string> gears_reached;         // gears in the order they became engaged
   std::vector<GearPeak> peak_engagement_force_n;  // per gear of the profile
   render::GearboxViolations violations{};
+  SessionChecks checks{};
   // Measured knob position every kPathSampleS, for the summary's map.
   std::vector<Vec2> knob_path_m;
 };
@@ -229,6 +289,7 @@ SimulationResult run_simulation(const SimulationOptions& options,
                                 const std::atomic<bool>* stop = nullptr);
 
 nlohmann::json to_json(const SimulationResult& result);
+nlohmann::json to_json(const SessionChecks& checks);
 // The cycle timing figures (microseconds) and what the control thread obtained
 // of its real-time settings, as the JSON summaries print them.
 nlohmann::json to_json(const control::CycleTimingSummary& timing);
