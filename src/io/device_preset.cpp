@@ -1,8 +1,9 @@
 // Device preset loader (docs/device-format.md): TOML -> sim::LeverModel.
 //
 // Every table is read through a Section that knows its allowed keys, so a typo
-// is reported as an unknown key before the (then missing) required key, and
-// every error names the file and the full key path on one line.
+// is reported as an unknown key before the (then missing) required key; every
+// number is read inside its key's range (kDeviceRanges); every error names the
+// file, the line and the full key path on one line.
 #include "io/device_preset.hpp"
 
 #include <algorithm>

@@ -1,8 +1,11 @@
 // Reading user TOML files with one-line errors: the house style shared by the
-// device-preset and gearbox-profile loaders. Every table is read through a
-// Section that knows its allowed keys (a typo is reported as an unknown key,
-// with the closest valid one, before the then-missing required key), and every
-// error names the file and the full key path and says what was expected.
+// device-preset, gearbox-profile and gearbox-model loaders. Every table is
+// read through a Section that knows its allowed keys (a typo is reported as an
+// unknown key, with the closest valid one, before the then-missing required
+// key) and its format's range table (every number is read inside the range of
+// its key, core/value_range.hpp), and every error names the file, the line of
+// the key when it is in the file, the full key path and what was expected:
+// "FILE:LINE: key.path: expected a number in [LO, HI] UNIT, got VALUE".
 // Internal to io/: not a public API.
 #pragma once
 

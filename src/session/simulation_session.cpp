@@ -115,6 +115,14 @@ std::string force_budget_warning(const gearbox::GearboxProfile& profile,
   return line;
 }
 
+bool wall_gave_way_below_limits(const render::GearboxRenderer& gearbox,
+                                const control::TelemetrySample& sample) noexcept {
+  const bool at_limit =
+      (sample.flags & (control::kFlagForceClamped | control::kFlagTorqueClamped)) != 0;
+  return !at_limit &&
+         gearbox.last().deepest_penetration_m > gearbox.profile().grid.allowed_penetration_m;
+}
+
 SessionChecks judge_session(double requested_force_n, double delivered_force_n,
                             double profile_peak_force_n,
                             const render::GearboxViolations* violations,
@@ -230,13 +238,7 @@ class SessionHook final : public control::CycleHook {
         std::max(max_requested_force_n, norm(rig_.loop().last_sample().rendered_force_n));
     if (render::GearboxRenderer* gearbox = rig_.gearbox_renderer()) {
       track_gears(*gearbox, counters);
-      // A wall let the knob through although the device had force left: not
-      // at its knob-force or joint-torque limit this tick.
-      const std::uint8_t flags = rig_.loop().last_sample().flags;
-      const bool at_limit =
-          (flags & (control::kFlagForceClamped | control::kFlagTorqueClamped)) != 0;
-      if (!at_limit &&
-          gearbox->last().deepest_penetration_m > gearbox->profile().grid.allowed_penetration_m) {
+      if (wall_gave_way_below_limits(*gearbox, rig_.loop().last_sample())) {
         ++wall_penetration_below_limit;
       }
     }

@@ -230,6 +230,13 @@ inline constexpr double kSubstantialForceN = 5.0;
 // synchronizer or wall (assumption; thesis-dc gives 0.6 of C635's 93 N).
 inline constexpr double kMinDeliveredFraction = 0.25;
 
+// Whether this tick's wall or end stop is penetrated beyond the profile's
+// allowed depth while the device was below its knob-force and joint-torque
+// limits (the ticks SessionChecks::wall_penetration_below_limit counts).
+// Real-time safe: a live session may count them on the control thread.
+bool wall_gave_way_below_limits(const render::GearboxRenderer& gearbox,
+                                const control::TelemetrySample& sample) noexcept;
+
 // The checks from the run's figures (`profile_peak_force_n` <= 0 without a
 // gearbox). Pure: the session and the tests share it.
 SessionChecks judge_session(double requested_force_n, double delivered_force_n,
