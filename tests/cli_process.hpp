@@ -1,6 +1,8 @@
 // Runs the gearshift binary as a child process for end-to-end tests: stdout
 // and stderr into files, an optional environment on top of this process's,
-// an optional signal after a delay. Shared by tests/app and tests/report.
+// an optional signal after a delay, an optional deadline after which the
+// child is killed (so a test of something that used to hang fails instead of
+// hanging). Shared by tests/app and tests/report.
 #pragma once
 
 #include <algorithm>
@@ -26,6 +28,8 @@ struct CliResult {
   int status{-1};  // exit status, or 128 + the signal that ended it
   std::string out;
   std::string err;
+  bool timed_out{false};  // killed at CliOptions::timeout_s
+  double elapsed_s{0.0};  // from the start to the exit
 };
 
 struct CliOptions {
@@ -35,6 +39,8 @@ struct CliOptions {
   double signal_after_s{-1.0};
   int signal_number{SIGINT};
   std::filesystem::path wait_for_log;  // LOG (read as LOG.partial while it runs)
+  // > 0: the child is killed (SIGKILL) this long after the start.
+  double timeout_s{-1.0};
 };
 
 inline std::string read_text(const std::filesystem::path& path) {
@@ -64,6 +70,7 @@ inline CliResult run_process(const std::string& executable, const std::vector<st
   }
   argv.push_back(nullptr);
 
+  const auto started = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
   if (pid == 0) {
     for (const auto& [key, value] : options.environment) {
@@ -87,9 +94,24 @@ inline CliResult run_process(const std::string& executable, const std::vector<st
     std::this_thread::sleep_for(std::chrono::duration<double>(options.signal_after_s));
     ::kill(pid, options.signal_number);
   }
-  int wait_status = 0;
-  ::waitpid(pid, &wait_status, 0);
   CliResult result;
+  int wait_status = 0;
+  if (options.timeout_s > 0.0) {
+    const auto deadline = started + std::chrono::duration<double>(options.timeout_s);
+    while (::waitpid(pid, &wait_status, WNOHANG) == 0) {
+      if (std::chrono::steady_clock::now() >= deadline) {
+        ::kill(pid, SIGKILL);
+        ::waitpid(pid, &wait_status, 0);
+        result.timed_out = true;
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  } else {
+    ::waitpid(pid, &wait_status, 0);
+  }
+  result.elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   result.status = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : 128 + WTERMSIG(wait_status);
   result.out = read_text(out_path);
   result.err = read_text(err_path);

@@ -3,13 +3,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include <fmt/format.h>
 
 #include "core/input_error.hpp"
 #include "core/text.hpp"
+#include "io/input_file.hpp"
 
 namespace gearshift::io {
 namespace {
@@ -130,17 +129,9 @@ CsvTable parse_numeric_csv(std::string_view text, const std::string& origin) {
   return table;
 }
 
-std::string read_text_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw InputError(path, "cannot open the file for reading");
-  }
-  std::ostringstream contents;
-  contents << in.rdbuf();
-  if (in.bad()) {
-    throw InputError(path, "read error");
-  }
-  std::string text = std::move(contents).str();
+std::string read_text_file(const std::string& path, std::uintmax_t max_bytes,
+                           std::string_view kind) {
+  std::string text = read_input_file(path, max_bytes, kind);
   if (text.empty()) {
     throw InputError(path, "expected a header row, got an empty file");
   }
@@ -148,7 +139,7 @@ std::string read_text_file(const std::string& path) {
 }
 
 CsvTable read_numeric_csv(const std::string& path) {
-  return parse_numeric_csv(read_text_file(path), path);
+  return parse_numeric_csv(read_text_file(path, kMaxRecordingBytes, "numeric CSV file"), path);
 }
 
 void write_file_atomically(const std::string& path, std::string_view text) {

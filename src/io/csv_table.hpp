@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -32,9 +33,13 @@ struct CsvTable {
 // skipped; a row with a missing or extra field, an empty field or a value
 // that is not a finite number is an error with its line.
 CsvTable parse_numeric_csv(std::string_view text, const std::string& origin);
-// The whole file; throws InputError(path, ...) if it cannot be read or is empty.
-std::string read_text_file(const std::string& path);
-// Reads and parses a file; a file that cannot be read or is empty is an error.
+// The whole file through io::read_input_file (a regular file of at most
+// `max_bytes`, `kind` naming it in the size error); throws InputError(path,
+// ...) if it cannot be read or is empty.
+std::string read_text_file(const std::string& path, std::uintmax_t max_bytes,
+                           std::string_view kind);
+// Reads (at most kMaxRecordingBytes) and parses a file; a file that cannot be
+// read or is empty is an error.
 CsvTable read_numeric_csv(const std::string& path);
 
 // Writes `text` to `path` through <path>.partial and a rename, so a file that

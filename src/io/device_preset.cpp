@@ -29,8 +29,6 @@ using namespace toml_input;  // NOLINT(google-build-using-namespace): io-interna
 
 constexpr std::string_view kFormatTag = "gearshift-device";
 constexpr std::int64_t kFormatVersion = 1;
-// A preset is a few kilobytes; anything this large is not one.
-constexpr std::uintmax_t kMaxPresetBytes = 1u << 20;
 constexpr int kMinPhysicsSubsteps = 20;  // sim/lever_model.hpp: ">= 20"
 constexpr int kMaxPhysicsSubsteps = 1000;
 // Harmonic orders above this are not a motor's ripple but a typo.
@@ -259,7 +257,7 @@ sim::LeverModel parse_device_preset(std::string_view toml_text, const std::strin
 }
 
 sim::LeverModel load_device_preset(const std::string& name_or_path, const std::string& option) {
-  return load_named(name_or_path, embedded_presets(), kMaxPresetBytes, "device preset",
+  return load_named(name_or_path, embedded_presets(), kMaxTomlFileBytes, "device preset",
                     "device preset", parse_device_preset, option);
 }
 

@@ -8,6 +8,7 @@
 #include "core/text.hpp"
 #include "io/csv_logger.hpp"
 #include "io/csv_table.hpp"
+#include "io/input_file.hpp"
 
 namespace gearshift::io {
 namespace {
@@ -50,7 +51,7 @@ void write_fault_dump(const std::string& path, control::FaultCause cause,
 }
 
 FaultDump read_fault_dump(const std::string& path) {
-  const std::string text = read_text_file(path);
+  const std::string text = read_text_file(path, kMaxFaultDumpBytes, "fault dump");
   FaultDump dump;
   const std::vector<std::string_view> expected_header = split(CsvTelemetryLogger::header(), ',');
   bool titled = false;

@@ -38,8 +38,6 @@ using gearbox::Plane;
 
 constexpr std::string_view kFormatTag = "gearshift-gearbox";
 constexpr std::int64_t kFormatVersion = 1;
-// A profile is a few kilobytes; anything this large is not one.
-constexpr std::uintmax_t kMaxProfileBytes = 1u << 20;
 // Crossgate and reverse curves must meet at the boundary within this force,
 // or the knob would feel a step there (docs/gearbox-format.md).
 constexpr double kMaxBoundaryStepN = 0.5;
@@ -413,7 +411,7 @@ GearboxProfile parse_gearbox_profile(std::string_view toml_text, const std::stri
 }
 
 GearboxProfile load_gearbox_profile(const std::string& name_or_path, const std::string& option) {
-  return load_named(name_or_path, embedded_gearboxes(), kMaxProfileBytes, "gearbox",
+  return load_named(name_or_path, embedded_gearboxes(), kMaxTomlFileBytes, "gearbox",
                     "gearbox profile", parse_gearbox_profile, option);
 }
 

@@ -35,7 +35,6 @@ using physics::SelectionParams;
 using physics::SynchronizerParams;
 
 constexpr std::int64_t kFormatVersion = 1;
-constexpr std::uintmax_t kMaxModelBytes = 1u << 20;
 
 SynchronizerParams read_synchronizer(const Section& root) {
   const Section s(root.table("synchronizer", "cone synchronizer constants"), "synchronizer",
@@ -345,7 +344,7 @@ GearboxModelParams load_gearbox_model(const std::string& name_or_path, const std
     throw InputError(option, "expected a model name (e.g. c635) or a path to a .toml file");
   }
   try {
-    return load_named(name_or_path, embedded_gearbox_models(), kMaxModelBytes, "gearbox model",
+    return load_named(name_or_path, embedded_gearbox_models(), kMaxTomlFileBytes, "gearbox model",
                       "gearbox model", parse_gearbox_model);
   } catch (const InputError& error) {
     if (!error.where().empty()) {

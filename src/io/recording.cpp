@@ -7,6 +7,7 @@
 #include "core/input_error.hpp"
 #include "core/text.hpp"
 #include "io/csv_table.hpp"
+#include "io/input_file.hpp"
 
 namespace gearshift::io {
 namespace {
@@ -91,7 +92,7 @@ Recording parse_recording(std::string_view text, const std::string& origin) {
 }
 
 Recording read_recording(const std::string& path) {
-  return parse_recording(read_text_file(path), path);
+  return parse_recording(read_text_file(path, kMaxRecordingBytes, "recording"), path);
 }
 
 std::string format_recording(const Recording& recording) {

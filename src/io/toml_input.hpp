@@ -9,10 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <filesystem>
-#include <fstream>
 #include <initializer_list>
-#include <iterator>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -24,6 +21,7 @@
 
 #include "core/input_error.hpp"
 #include "io/embedded_presets.hpp"
+#include "io/input_file.hpp"
 
 namespace gearshift::io::toml_input {
 
@@ -442,35 +440,6 @@ inline void read_header(const toml::table& root, const std::string& origin,
   }
 }
 
-// Reads a small TOML file whole; `what` names the kind in the size error.
-inline std::string read_small_file(const std::string& path, std::uintmax_t max_bytes,
-                                   std::string_view what) {
-  namespace fs = std::filesystem;
-  std::error_code error;
-  const fs::file_status status = fs::status(path, error);
-  if (error || !fs::exists(status)) {
-    throw InputError(path, "cannot read file (no such file)");
-  }
-  if (fs::is_directory(status)) {
-    throw InputError(path, "cannot read file (it is a directory)");
-  }
-  const std::uintmax_t size = fs::file_size(path, error);
-  if (!error && size > max_bytes) {
-    throw InputError(path, fmt::format("cannot read file (larger than {} bytes; a {} is a small "
-                                       "TOML file)",
-                                       max_bytes, what));
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw InputError(path, "cannot read file");
-  }
-  std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  if (in.bad()) {
-    throw InputError(path, "cannot read file");
-  }
-  return text;
-}
-
 inline bool names_a_file(std::string_view name_or_path) {
   return name_or_path.find('/') != std::string_view::npos || name_or_path.ends_with(".toml");
 }
@@ -506,7 +475,7 @@ auto load_named(const std::string& name_or_path, const std::vector<EmbeddedPrese
                 std::uintmax_t max_bytes, std::string_view what, std::string_view file_kind,
                 Parse&& parse, const std::string& option = "") {
   if (names_a_file(name_or_path)) {
-    return parse(read_small_file(name_or_path, max_bytes, file_kind), name_or_path);
+    return parse(read_input_file(name_or_path, max_bytes, file_kind), name_or_path);
   }
   for (const EmbeddedPreset& preset : embedded) {
     if (preset.name == name_or_path) {

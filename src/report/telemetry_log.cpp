@@ -9,6 +9,7 @@
 #include "core/text.hpp"
 #include "io/csv_logger.hpp"
 #include "io/csv_table.hpp"
+#include "io/input_file.hpp"
 
 namespace gearshift::report {
 namespace {
@@ -141,7 +142,8 @@ TelemetryLog parse_telemetry_log(std::string_view text, const std::string& origi
 }
 
 TelemetryLog read_telemetry_log(const std::string& path) {
-  return parse_telemetry_log(io::read_text_file(path), path);
+  return parse_telemetry_log(io::read_text_file(path, io::kMaxTelemetryLogBytes, "telemetry log"),
+                             path);
 }
 
 io::Recording to_recording(const TelemetryLog& log) {

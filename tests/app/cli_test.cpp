@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -74,6 +75,13 @@ CliResult run_cli(const std::vector<std::string>& args, double sigint_after_s = 
   options.signal_after_s = sigint_after_s;
   options.signal_number = signal_number;
   options.wait_for_log = wait_for_log;
+  return gearshift::testing_support::run_process(GEARSHIFT_CLI_PATH, args, scratch_dir(), options);
+}
+
+// The same with every option of testing_support::CliOptions (a deadline, a
+// signal once stderr shows the command at work).
+CliResult run_cli_with(const std::vector<std::string>& args,
+                       const gearshift::testing_support::CliOptions& options) {
   return gearshift::testing_support::run_process(GEARSHIFT_CLI_PATH, args, scratch_dir(), options);
 }
 
@@ -701,6 +709,65 @@ TEST(Cli, ExtractWithAGearMissingFailsAndWritesNothing) {
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_FALSE(fs::exists(profile));
   EXPECT_FALSE(fs::exists(profile.string() + ".partial"));
+}
+
+// ---------------------------------------------------------------------------
+// Special files as inputs: refused at once, whatever the option.
+
+// Generous: the refusal takes milliseconds; a read blocked on a FIFO or
+// draining /dev/zero never ends (the child is killed then).
+constexpr double kInputDeadlineS = 20.0;
+
+CliResult run_with_deadline(const std::vector<std::string>& args) {
+  gearshift::testing_support::CliOptions options;
+  options.timeout_s = kInputDeadlineS;
+  return run_cli_with(args, options);
+}
+
+TEST(CliInputs, AFifoGivenAsAnyInputIsRefusedAtOnceWithOneLine) {
+  const fs::path dir = scratch_dir();
+  const fs::path toml = dir / "pipe.toml";
+  const fs::path csv = dir / "pipe.csv";
+  ASSERT_EQ(::mkfifo(toml.c_str(), 0600), 0);
+  ASSERT_EQ(::mkfifo(csv.c_str(), 0600), 0);
+  const std::string rec = source_dir() + "/data/recordings/c635-crossgate.csv";
+  const std::string out = (dir / "out.toml").string();
+  const std::vector<std::pair<std::vector<std::string>, fs::path>> cases = {
+      {{"simulate", "--gearbox", toml.string(), "--duration", "0.1"}, toml},
+      {{"simulate", "--device", toml.string(), "--duration", "0.1"}, toml},
+      {{"gearbox", "check", toml.string()}, toml},
+      {{"device", "show", toml.string()}, toml},
+      {{"record", "--model", toml.string(), "--maneuver", "static:1", "-o", out}, toml},
+      {{"validate", "--profile", "c635", "--recording", csv.string()}, csv},
+      {{"extract", csv.string(), "--pattern", "c635", "-o", out}, csv},
+      {{"extract", rec, "--pattern", toml.string(), "-o", out}, toml},
+      {{"fit", csv.string(), "--x", "a", "--y", "b"}, csv},
+      {{"report", csv.string(), "--no-stability", "-o", (dir / "report").string()}, csv},
+  };
+  for (const auto& [args, fifo] : cases) {
+    const CliResult r = run_with_deadline(args);
+    EXPECT_FALSE(r.timed_out) << args[0] << " " << args[1] << ": blocked on the FIFO";
+    expect_one_line_error(r,
+                          fifo.string() + ": cannot read file (it is a FIFO, not a regular file)");
+  }
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(dir / "report"));
+}
+
+TEST(CliInputs, DevZeroADirectoryAndAnOversizeFileAreRefusedUnread) {
+  const fs::path dir = scratch_dir();
+  const CliResult zero = run_with_deadline({"gearbox", "check", "/dev/zero"});
+  EXPECT_FALSE(zero.timed_out);
+  expect_one_line_error(zero, "/dev/zero: cannot read file (it is a character device");
+  const CliResult folder =
+      run_with_deadline({"validate", "--profile", "c635", "--recording", dir.string()});
+  expect_one_line_error(folder, dir.string() + ": cannot read file (it is a directory)");
+  // Sparse: the size says too much before anything is read.
+  const fs::path huge = dir / "huge.toml";
+  std::ofstream(huge).close();
+  fs::resize_file(huge, (1U << 20) + 1);
+  const CliResult large = run_with_deadline({"simulate", "--gearbox", huge.string()});
+  expect_one_line_error(large, huge.string() + ": cannot read file (larger than 1048576 bytes");
 }
 
 }  // namespace

@@ -6,4 +6,5 @@ gearshift_test(gearshift_io_tests
     gearbox_loader_test.cpp
     recording_test.cpp
     gearbox_writer_test.cpp
+    input_file_test.cpp
   LIBS gearshift_io)
