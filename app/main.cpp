@@ -1,5 +1,6 @@
 // gearshift: the command-line front end. Thin by design: parsing, dispatch,
 // one-line errors with exit status 2; the work lives in the library.
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -9,6 +10,7 @@
 #include "commands.hpp"
 #include "control/stop_signal.hpp"
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
 
 namespace gearshift::app {
 
@@ -22,6 +24,17 @@ std::string first_line(std::string text) {
     text.resize(newline);
   }
   return text;
+}
+
+const char* signal_name(int signal_number) {
+  switch (signal_number) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    default:
+      return "a signal";
+  }
 }
 
 int run(int argc, char** argv) {
@@ -60,6 +73,11 @@ int run(int argc, char** argv) {
   control::install_stop_signal_handlers(g_stop_requested);
   try {
     return action();
+  } catch (const gearshift::Stopped&) {
+    // The command threw before writing (or removed what it had begun).
+    std::fprintf(stderr, "gearshift: stopped by %s: nothing written\n",
+                 signal_name(control::received_stop_signal()));
+    return kExitInterrupted;
   } catch (const gearshift::InputError& e) {
     std::fprintf(stderr, "gearshift: error: %s\n", first_line(e.what()).c_str());
     return kExitBadInput;

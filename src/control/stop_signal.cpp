@@ -6,6 +6,7 @@ namespace gearshift::control {
 namespace {
 
 std::atomic<bool>* g_flag = nullptr;
+std::atomic<int> g_signal{0};
 
 extern "C" void on_stop_signal(int signal_number) {
   if (g_flag == nullptr) {
@@ -16,6 +17,7 @@ extern "C" void on_stop_signal(int signal_number) {
     std::signal(signal_number, SIG_DFL);
     return;
   }
+  g_signal.store(signal_number, std::memory_order_relaxed);
   g_flag->store(true, std::memory_order_relaxed);
 }
 
@@ -23,6 +25,7 @@ extern "C" void on_stop_signal(int signal_number) {
 
 void install_stop_signal_handlers(std::atomic<bool>& flag) noexcept {
   static_assert(std::atomic<bool>::is_always_lock_free, "set from a signal handler");
+  static_assert(std::atomic<int>::is_always_lock_free, "set from a signal handler");
   g_flag = &flag;
   struct sigaction action {};
   action.sa_handler = on_stop_signal;
@@ -30,5 +33,7 @@ void install_stop_signal_handlers(std::atomic<bool>& flag) noexcept {
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
 }
+
+int received_stop_signal() noexcept { return g_signal.load(std::memory_order_relaxed); }
 
 }  // namespace gearshift::control

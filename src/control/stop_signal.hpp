@@ -13,4 +13,7 @@ namespace gearshift::control {
 // restores the default action, so a hung run can still be killed.
 void install_stop_signal_handlers(std::atomic<bool>& flag) noexcept;
 
+// The signal that set the flag (SIGINT or SIGTERM), 0 before one came.
+int received_stop_signal() noexcept;
+
 }  // namespace gearshift::control

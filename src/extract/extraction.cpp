@@ -17,6 +17,7 @@
 
 #include "core/input_error.hpp"
 #include "core/statistics.hpp"
+#include "core/stopped.hpp"
 #include "extract/segmentation.hpp"
 #include "fit/piecewise_linear_fit.hpp"
 #include "gearbox/curve.hpp"
@@ -476,11 +477,12 @@ std::string_view to_string(PlaneSource source) noexcept {
 
 ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
                                  const GearboxProfile& pattern, const ExtractionOptions& options,
-                                 const ProgressCallback& progress) {
+                                 const ProgressCallback& progress, const std::atomic<bool>* stop) {
   if (recordings.empty()) {
     throw InputError("extract", "no recordings (expected at least one recording file)");
   }
-  const auto report = [&progress](double fraction, std::string_view stage) {
+  const auto report = [&progress, stop](double fraction, std::string_view stage) {
+    throw_if_stopped(stop);
     if (progress) {
       progress(fraction, stage);
     }

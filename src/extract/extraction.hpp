@@ -22,13 +22,14 @@
 // Off the tick (allocates). Deterministic.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
-#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "core/progress.hpp"
 #include "extract/segmentation.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "io/recording.hpp"
@@ -140,15 +141,18 @@ struct ExtractionResult {
   std::vector<std::string> warnings;  // one line each, naming the recording
 };
 
-// Progress in [0, 1] with the stage being worked on; called from the calling thread.
-using ProgressCallback = std::function<void(double fraction, std::string_view stage)>;
+using ProgressCallback = gearshift::ProgressCallback;
 
 // Throws InputError when there are no recordings, a recording cannot be
 // segmented, or (unless allow_missing_gears) a gear of the pattern has no
 // complete repetition. Never returns a profile the loader would reject.
+// `progress` hears of each stage; `stop` (may be null) is polled at each
+// one (per recording and per gear, a few tens of milliseconds apart), and a
+// stop throws gearshift::Stopped.
 ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
                                  const gearbox::GearboxProfile& pattern,
                                  const ExtractionOptions& options = {},
-                                 const ProgressCallback& progress = {});
+                                 const ProgressCallback& progress = {},
+                                 const std::atomic<bool>* stop = nullptr);
 
 }  // namespace gearshift::extract

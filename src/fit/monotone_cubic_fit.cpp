@@ -15,6 +15,7 @@
 
 #include "core/input_error.hpp"
 #include "core/statistics.hpp"
+#include "core/stopped.hpp"
 #include "fit/segment_count.hpp"
 
 namespace gearshift::fit {
@@ -78,7 +79,8 @@ bool solve_dense(std::vector<double> a, std::vector<double> b, std::vector<doubl
 }  // namespace
 
 MonotoneCubicFit refine_monotone_cubic(const std::vector<double>& x, const std::vector<double>& y,
-                                       const PiecewiseLinearFit& start) {
+                                       const PiecewiseLinearFit& start,
+                                       const std::atomic<bool>* stop) {
   if (x.size() != y.size()) {
     throw InputError(
         kCubicFitWhere,
@@ -116,6 +118,7 @@ MonotoneCubicFit refine_monotone_cubic(const std::vector<double>& x, const std::
   double damping = 1e-3;
   constexpr int kMaxIterations = 30;
   for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
+    throw_if_stopped(stop);
     for (std::size_t i = 0; i < n; ++i) {
       residual[i] = y[i] - fit.curve(x[i]);
     }
@@ -183,14 +186,14 @@ MonotoneCubicFit refine_monotone_cubic(const std::vector<double>& x, const std::
 }
 
 MonotoneCubicResult fit_monotone_cubic(const std::vector<double>& x, const std::vector<double>& y,
-                                       const FitOptions& options) {
-  const FitResult linear = fit_piecewise_linear(x, y, options);
+                                       const FitOptions& options, const std::atomic<bool>* stop) {
+  const FitResult linear = fit_piecewise_linear(x, y, options, stop);
   MonotoneCubicResult result;
   result.noise_sigma = linear.noise_sigma;
   std::vector<double> sse;
   std::vector<std::size_t> counts;
   for (const PiecewiseLinearFit& start : linear.fits) {
-    result.fits.push_back(refine_monotone_cubic(x, y, start));
+    result.fits.push_back(refine_monotone_cubic(x, y, start, stop));
     sse.push_back(result.fits.back().sse);
     counts.push_back(result.fits.back().segments);
   }

@@ -6,6 +6,7 @@
 // sse <= sse_linear_knots always holds. Off the tick only (allocates).
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <vector>
 
@@ -34,12 +35,16 @@ struct MonotoneCubicResult {
 
 // Refines the knot values of `start` (a fit of the same x, y) for the
 // monotone cubic interpretation. Throws InputError("fit", ...) on bad data.
+// `stop` (may be null) is polled every iteration; a stop throws
+// gearshift::Stopped.
 MonotoneCubicFit refine_monotone_cubic(const std::vector<double>& x, const std::vector<double>& y,
-                                       const PiecewiseLinearFit& start);
+                                       const PiecewiseLinearFit& start,
+                                       const std::atomic<bool>* stop = nullptr);
 
 // fit_piecewise_linear, then refine_monotone_cubic for every segment count;
-// the count is chosen again on the cubic SSEs.
+// the count is chosen again on the cubic SSEs. `stop` as in both.
 MonotoneCubicResult fit_monotone_cubic(const std::vector<double>& x, const std::vector<double>& y,
-                                       const FitOptions& options = {});
+                                       const FitOptions& options = {},
+                                       const std::atomic<bool>* stop = nullptr);
 
 }  // namespace gearshift::fit

@@ -43,6 +43,7 @@
 
 #include "core/input_error.hpp"
 #include "core/statistics.hpp"
+#include "core/stopped.hpp"
 #include "fit/segment_count.hpp"
 
 namespace gearshift::fit {
@@ -751,8 +752,8 @@ Bounds branch_bounds(const Problem& p, std::size_t segments_max, double min_leng
 // Optimal knot candidate indices for every segment count min..max_segments
 // (empty where none is feasible; counts below min_segments are not optimal).
 std::vector<std::vector<std::size_t>> optimal_knot_sets(const Problem& p, std::size_t min_segments,
-                                                        std::size_t max_segments,
-                                                        double min_length) {
+                                                        std::size_t max_segments, double min_length,
+                                                        const std::atomic<bool>* stop) {
   const std::size_t candidates = p.candidates();
   const std::size_t segments_max = std::min(max_segments, candidates - 1);
   const Bounds bounds = branch_bounds(p, segments_max, min_length);
@@ -768,6 +769,7 @@ std::vector<std::vector<std::size_t>> optimal_knot_sets(const Problem& p, std::s
   std::vector<double> segment_floor(candidates);
   EnvelopePruner pruner;
   for (std::size_t j = 1; j < candidates; ++j) {
+    throw_if_stopped(stop);
     const std::size_t k_max = std::min(j, segments_max);
     // Budget for the residuals of the points at c_j given a lower bound on
     // the partial fit's cost (eq. 3 with the bounds); never above the always
@@ -896,7 +898,8 @@ std::vector<std::vector<std::size_t>> optimal_knot_sets(const Problem& p, std::s
 
 class Polisher {
  public:
-  Polisher(const Problem& p, double min_length) : p_(p), min_length_(min_length) {}
+  Polisher(const Problem& p, double min_length, const std::atomic<bool>* stop)
+      : p_(p), min_length_(min_length), stop_(stop) {}
 
   // Moves interior knots (normalized `knots`, original-unit `knots_original`)
   // by golden-section searches, one knot at a time, keeping only improvements.
@@ -908,6 +911,7 @@ class Polisher {
     }
     constexpr int kMaxSweeps = 6;
     for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
+      throw_if_stopped(stop_);
       const double sweep_start = sse;
       for (std::size_t k = 1; k + 1 < knots.size(); ++k) {
         sse = polish_knot(knots, knots_original, k, sse);
@@ -1018,6 +1022,7 @@ class Polisher {
 
   const Problem& p_;
   double min_length_;
+  const std::atomic<bool>* stop_;
   std::vector<SegmentQuadratic> segments_;
   std::vector<SegmentQuadratic> trial_;
   std::vector<double> values_;
@@ -1117,13 +1122,13 @@ double PiecewiseLinearFit::operator()(double x) const noexcept {
 }
 
 FitResult fit_piecewise_linear(const std::vector<double>& x, const std::vector<double>& y,
-                               const FitOptions& options) {
+                               const FitOptions& options, const std::atomic<bool>* stop) {
   const Problem p = prepare(x, y, options);
-  const std::vector<std::vector<std::size_t>> sets =
-      optimal_knot_sets(p, options.min_segments, options.max_segments, options.min_segment_length);
+  const std::vector<std::vector<std::size_t>> sets = optimal_knot_sets(
+      p, options.min_segments, options.max_segments, options.min_segment_length, stop);
   FitResult result;
   result.noise_sigma = difference_noise_sigma(x, y);
-  Polisher polisher(p, options.min_segment_length);
+  Polisher polisher(p, options.min_segment_length, stop);
   for (std::size_t k = options.min_segments; k < sets.size(); ++k) {
     if (sets[k].empty()) {
       continue;

@@ -10,6 +10,7 @@
 // difference-based estimate of the noise variance (see docs/fitting.md).
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <vector>
 
@@ -47,9 +48,12 @@ struct FitResult {
 // Throws InputError("fit", ...) unless x and y have equal length, are
 // finite, and there are enough distinct x for min_segments. x need not be
 // sorted (it is sorted with y internally). Segment counts that cannot be
-// fitted (too few candidates for the minimum length) are left out.
+// fitted (too few candidates for the minimum length) are left out. `stop`
+// (may be null) is polled in the programme (per candidate) and the polish
+// (per sweep); a stop throws gearshift::Stopped.
 FitResult fit_piecewise_linear(const std::vector<double>& x, const std::vector<double>& y,
-                               const FitOptions& options = {});
+                               const FitOptions& options = {},
+                               const std::atomic<bool>* stop = nullptr);
 
 // The same optimum by exhaustive search over the same candidate knots (for
 // tests on small inputs; exponential cost).

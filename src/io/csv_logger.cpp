@@ -186,6 +186,13 @@ void CsvTelemetryLogger::run() {
   }
 }
 
+void CsvTelemetryLogger::discard() {
+  if (!stopped_) {
+    discarding_ = true;
+    stop();
+  }
+}
+
 bool CsvTelemetryLogger::stop() {
   if (stopped_) {
     return stop_succeeded_;
@@ -196,7 +203,7 @@ bool CsvTelemetryLogger::stop() {
     thread_.join();
   }
 
-  bool ok = !io_error_;
+  bool ok = !io_error_ && !discarding_;
   if (std::fflush(file_) != 0 || std::ferror(file_) != 0) {
     ok = false;
   }

@@ -29,6 +29,10 @@ class CsvTelemetryLogger {
 
   // Drain, flush, close and rename. Idempotent. Returns false on an I/O error.
   bool stop();
+  // Stop without publishing: the run it logged did not finish, so the
+  // partial file is removed and an earlier log at the path is left as it
+  // was. After stop() it does nothing.
+  void discard();
   std::uint64_t samples_written() const noexcept { return written_.load(); }
   const std::string& path() const noexcept { return path_; }
 
@@ -53,6 +57,7 @@ class CsvTelemetryLogger {
   bool io_error_{false};  // logger thread until joined, then stop()
   bool stopped_{false};
   bool stop_succeeded_{false};
+  bool discarding_{false};
   std::thread thread_;  // last: started once everything above is initialized
 };
 

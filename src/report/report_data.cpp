@@ -645,7 +645,6 @@ std::vector<double> zwidth_dampings(double device_damping_n_s_per_m, const Stabi
 
 json stability_section(const std::string& device, std::optional<double> rate_hz,
                        const StabilityGrid& grid, const std::atomic<bool>* stop) {
-  const auto stopped = [stop]() { return stop != nullptr && stop->load(); };
   const auto start = std::chrono::steady_clock::now();
   const sim::LeverModel model = io::load_device_preset(device);
   json notes = json::array();
@@ -674,6 +673,7 @@ json stability_section(const std::string& device, std::optional<double> rate_hz,
   base.rate_hz = rate;
   base.grip = grid.grip;
   base.stiffness_n_per_m = grid.comparison_stiffness_factor * colgate;
+  base.stop = stop;  // every wall run polls it: a stop throws gearshift::Stopped
   const auto comparison_start = std::chrono::steady_clock::now();
   json rows = json::array();
   for (const session::CompareRow& row :
@@ -700,14 +700,9 @@ json stability_section(const std::string& device, std::optional<double> rate_hz,
   const std::vector<double> dampings = zwidth_dampings(b, grid);
   json methods = json::array();
   int runs = 0;
-  bool complete = true;
   for (const std::string& method : grid.zwidth_methods) {
     json points = json::array();
     for (const double damping : dampings) {
-      if (stopped()) {
-        complete = false;
-        break;
-      }
       session::WallExperimentOptions o = base;
       o.method = method;
       o.damping_n_s_per_m = damping;
@@ -772,7 +767,6 @@ json stability_section(const std::string& device, std::optional<double> rate_hz,
                    {"search_tolerance", grid.search_tolerance},
                    {"methods", methods},
                    {"runs", runs},
-                   {"complete", complete},
                    {"colgate_line", colgate_line},
                    {"stability_line", stability_line},
                    {"port_energy", port_energy},

@@ -98,7 +98,8 @@ nlohmann::json gear_section(const ReportInputs& inputs);
 nlohmann::json pattern_section(const ReportInputs& inputs);
 nlohmann::json time_section(const ReportInputs& inputs);
 // Throws InputError for a bad device, grip or method. `stop` (may be null)
-// ends the experiments early: the section then says so.
+// is polled every control cycle of every run; a stop throws
+// gearshift::Stopped.
 nlohmann::json stability_section(const std::string& device, std::optional<double> rate_hz,
                                  const StabilityGrid& grid,
                                  const std::atomic<bool>* stop = nullptr);

@@ -13,6 +13,7 @@
 
 #include "core/input_error.hpp"
 #include "core/random.hpp"
+#include "core/stopped.hpp"
 #include "core/text.hpp"
 #include "io/gearbox_model_loader.hpp"
 #include "sim/hand.hpp"
@@ -308,13 +309,15 @@ void sync_peak_and_impulse(const std::vector<double>& time_s, const std::vector<
 
 }  // namespace
 
-RecordResult record(const RecorderOptions& options) {
+RecordResult record(const RecorderOptions& options, const ProgressCallback& progress,
+                    const std::atomic<bool>* stop) {
   const GearboxModelParams model = io::load_gearbox_model(options.model, "--model");
-  return record(model, model.origin, options);
+  return record(model, model.origin, options, progress, stop);
 }
 
 RecordResult record(const GearboxModelParams& params, const std::string& model_origin,
-                    const RecorderOptions& options) {
+                    const RecorderOptions& options, const ProgressCallback& progress,
+                    const std::atomic<bool>* stop) {
   check_options(options);
   const sim::GripPreset& grip = sim::grip_preset(options.grip);
   const std::vector<ManeuverItem> items = parse_maneuver(options.maneuver, params);
@@ -460,10 +463,18 @@ RecordResult record(const GearboxModelParams& params, const std::string& model_o
   int blocking_trial = -1;
   const int half_window = substeps / 2;
   Vec2 late_sum{};  // the previous period's second part
+  constexpr double kProgressStep = 0.01;
+  double next_progress = 0.0;
   for (std::size_t k = 0;; ++k) {
     const double t_s = static_cast<double>(k) * sample_period_s;
     if ((plan_time_s >= plan.duration_s() + kTailS) || t_s > max_time_s) {
       break;
+    }
+    throw_if_stopped(stop);
+    const double done = plan_time_s / (plan.duration_s() + kTailS);
+    if (progress && done >= next_progress) {
+      progress(done, "recording");
+      next_progress = done + kProgressStep;
     }
     Vec2 early_sum{};
     const Vec2 previous_late_sum = late_sum;

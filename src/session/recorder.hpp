@@ -15,12 +15,14 @@
 // engaged `repetitions` times in a row; crossgate sweeps `repetitions` times.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "core/progress.hpp"
 #include "io/recording.hpp"
 #include "physics/gearbox_model.hpp"
 
@@ -98,11 +100,15 @@ struct RecordResult {
 
 // Loads the model (io::load_gearbox_model) and records. Throws InputError for
 // a bad model file, maneuver ("--maneuver"), repetitions ("--repetitions"),
-// grip ("--grip") or rate ("--rate").
-RecordResult record(const RecorderOptions& options);
+// grip ("--grip") or rate ("--rate"). `progress` hears how much of the
+// maneuver has run (every 1 %); `stop` (may be null) is polled every sample
+// and a stop throws gearshift::Stopped.
+RecordResult record(const RecorderOptions& options, const ProgressCallback& progress = {},
+                    const std::atomic<bool>* stop = nullptr);
 // With a model already in memory; `model_origin` goes into "# model:".
 RecordResult record(const physics::GearboxModelParams& model, const std::string& model_origin,
-                    const RecorderOptions& options);
+                    const RecorderOptions& options, const ProgressCallback& progress = {},
+                    const std::atomic<bool>* stop = nullptr);
 
 nlohmann::json to_json(const RecordingTruth& truth);
 

@@ -12,6 +12,7 @@
 #include "control/telemetry.hpp"
 #include "core/input_error.hpp"
 #include "core/statistics.hpp"
+#include "core/stopped.hpp"
 #include "io/device_preset.hpp"
 #include "session/simulation_session.hpp"
 
@@ -123,7 +124,8 @@ Vec2 RecordedPathFollower::knob_force_n(const sim::KnobKinematics& knob) noexcep
 }
 
 ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
-                              const io::Recording& recording, const ReplayOptions& options) {
+                              const io::Recording& recording, const ReplayOptions& options,
+                              const ProgressCallback& progress, const std::atomic<bool>* stop) {
   recording.check();
   check_options(options);
   if (recording.size() < 2) {
@@ -193,7 +195,12 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
   int last_engaged = gearbox::kNoGear;
   control::TelemetrySample discard{};
   rig.loop().enable(0.0);
+  const std::uint64_t progress_step = std::max<std::uint64_t>(1, cycles / 100);
   for (std::uint64_t k = 0; k < cycles; ++k) {
+    throw_if_stopped(stop);
+    if (progress && k % progress_step == 0) {
+      progress(static_cast<double>(k) / static_cast<double>(cycles), "replaying");
+    }
     rig.cycle(static_cast<double>(k) * period_s);
     // Nobody logs: keep the ring empty so the tick never counts drops.
     while (rig.telemetry().try_pop(discard)) {
@@ -507,9 +514,11 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
 }
 
 Validation validate_profile(const gearbox::GearboxProfile& profile, const io::Recording& recording,
-                            const ReplayOptions& options) {
+                            const ReplayOptions& options, const ProgressCallback& progress,
+                            const std::atomic<bool>* stop) {
   Validation v;
-  v.replay = replay_recording(profile, recording, options);
+  v.replay = replay_recording(profile, recording, options, progress, stop);
+  throw_if_stopped(stop);
   v.report = compare_recordings(profile, recording, v.replay.rendered);
   return v;
 }

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -23,6 +24,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "core/progress.hpp"
 #include "core/vec.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "io/recording.hpp"
@@ -117,9 +119,13 @@ struct ReplayResult {
 
 // Throws InputError for a device or option that is not valid, a profile
 // that does not fit the device, or a recording that leaves the device's
-// workspace (naming the line). Deterministic for a seed.
+// workspace (naming the line). Deterministic for a seed. `progress` hears
+// how much of the recording has been replayed (every 1 %); `stop` (may be
+// null) is polled every control cycle and a stop throws gearshift::Stopped.
 ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
-                              const io::Recording& recording, const ReplayOptions& options = {});
+                              const io::Recording& recording, const ReplayOptions& options = {},
+                              const ProgressCallback& progress = {},
+                              const std::atomic<bool>* stop = nullptr);
 
 // ---------------------------------------------------------------------------
 // Comparison
@@ -218,8 +224,11 @@ struct Validation {
   ReplayResult replay;
   ValidationReport report;
 };
+// The replay (with `progress` and `stop` as above), then the comparison.
 Validation validate_profile(const gearbox::GearboxProfile& profile, const io::Recording& recording,
-                            const ReplayOptions& options = {});
+                            const ReplayOptions& options = {},
+                            const ProgressCallback& progress = {},
+                            const std::atomic<bool>* stop = nullptr);
 
 nlohmann::json to_json(const ValidationReport& report);
 nlohmann::json to_json(const GearMetrics& metrics);

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
 #include "io/csv_logger.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
@@ -229,7 +230,12 @@ WallExperimentResult run_wall(const WallExperimentOptions& options, bool dither,
   double dither_energy_j = 0.0;
   rig.loop().enable(0.0);
   control::TelemetrySample sample{};
+  bool stopped = false;
   for (std::uint64_t n = 0; n < cycles; ++n) {
+    if (stop_requested(options.stop)) {
+      stopped = true;
+      break;
+    }
     const double t = static_cast<double>(n) * period_s;
     rig.loop().tick(t);
     if (logger == nullptr) {
@@ -264,6 +270,12 @@ WallExperimentResult run_wall(const WallExperimentOptions& options, bool dither,
     }
   }
   rig.loop().disable();
+  if (stopped) {
+    if (logger) {
+      logger->discard();  // a run cut short leaves no log
+    }
+    throw Stopped();
+  }
   if (logger && !logger->stop()) {
     throw InputError("--log", "could not write " + options.log_path);
   }
@@ -385,7 +397,8 @@ StiffnessSearch max_stable_wall_stiffness(const WallExperimentOptions& options, 
   return search;
 }
 
-std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options) {
+std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options,
+                                               const std::atomic<bool>* stop) {
   if (options.gearbox.empty()) {
     throw InputError("--gearbox", "expected a gearbox to identify its per-gear damping");
   }
@@ -448,6 +461,7 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options)
     control::TelemetrySample sample{};
     std::array<Pending, 2 * kHalfSpan + 1> window{};  // oldest first
     for (std::uint64_t n = 0; n < cycles; ++n) {
+      throw_if_stopped(stop);
       rig.loop().tick(static_cast<double>(n) * rig.period_s());
       const int gear = rig.gearbox_renderer()->state().gear;
       // A knob on a gate's wall gets the slanted funnel's reaction along the

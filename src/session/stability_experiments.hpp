@@ -6,6 +6,7 @@
 // them. Simulation only: the measurements use the plant's true position.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -38,6 +39,10 @@ struct WallExperimentOptions {
   // steps (sim/maneuver.hpp), run after the knob has reached the surface;
   // `stable` is then judged on nothing and reported false.
   std::vector<std::string> contact_steps;
+  // The caller's stop flag (may be null), polled every control cycle of
+  // every run made with these options (comparison and searches included);
+  // a stop throws gearshift::Stopped.
+  const std::atomic<bool>* stop{nullptr};
 };
 
 struct WallExperimentResult {
@@ -124,7 +129,10 @@ struct GearDamping {
   std::size_t samples{0};
   double profile_damping_n_s_per_m{0.0};  // what the profile renders, for comparison
 };
-std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options);
+// `stop` (may be null) is polled every control cycle; a stop throws
+// gearshift::Stopped.
+std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options,
+                                               const std::atomic<bool>* stop = nullptr);
 // "adaptive:g0=B0,g1=B1,..." (negative fits clamped at 0).
 std::string adaptive_spec(const std::vector<GearDamping>& gears);
 

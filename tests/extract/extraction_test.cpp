@@ -1,6 +1,7 @@
 #include "extract/extraction.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <map>
@@ -10,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
 #include "gearbox/curve.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "io/gearbox_loader.hpp"
@@ -298,12 +300,17 @@ TEST(Extraction, CombinesSeveralRecordingsAndNumbersRepetitionsPerRecording) {
   EXPECT_EQ(result.samples, a.recording.size() + b.recording.size());
 }
 
-TEST(Extraction, ReportsProgressInOrderEndingAtOne) {
-  const gearbox::GearboxProfile pattern = io::load_gearbox_profile("c514");
+// One static engagement of every gear of `pattern`: a quick extraction.
+SyntheticRecording one_static_engagement_per_gear(const gearbox::GearboxProfile& pattern) {
   SyntheticOptions options;
   options.static_repetitions = 1;
   options.dynamic_repetitions = 0;
-  const SyntheticRecording data = make_synthetic_recording(pattern, options);
+  return make_synthetic_recording(pattern, options);
+}
+
+TEST(Extraction, ReportsProgressInOrderEndingAtOne) {
+  const gearbox::GearboxProfile pattern = io::load_gearbox_profile("c514");
+  const SyntheticRecording data = one_static_engagement_per_gear(pattern);
   std::vector<double> fractions;
   extract_profile({data.recording}, pattern, {}, [&fractions](double fraction, std::string_view) {
     fractions.push_back(fraction);
@@ -311,6 +318,24 @@ TEST(Extraction, ReportsProgressInOrderEndingAtOne) {
   ASSERT_GE(fractions.size(), 3u);
   EXPECT_TRUE(std::is_sorted(fractions.begin(), fractions.end()));
   EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
+}
+
+// A stop is heard at the next stage (per recording, per gear): Stopped, no
+// profile, and no stage after the one that saw it.
+TEST(Extraction, AStopRequestedBetweenStagesThrowsStoppedAtTheNextOne) {
+  const gearbox::GearboxProfile pattern = io::load_gearbox_profile("c514");
+  const SyntheticRecording data = one_static_engagement_per_gear(pattern);
+  std::atomic<bool> stop{false};
+  std::vector<std::string> stages;
+  const ProgressCallback progress = [&](double, std::string_view stage) {
+    stages.emplace_back(stage);
+    if (stage.find("fitting gear") != std::string_view::npos) {
+      stop = true;
+    }
+  };
+  EXPECT_THROW((void)extract_profile({data.recording}, pattern, {}, progress, &stop), Stopped);
+  ASSERT_FALSE(stages.empty());
+  EXPECT_NE(stages.back().find("fitting gear"), std::string::npos) << stages.back();
 }
 
 TEST(Extraction, NoRecordingsIsAnError) {

@@ -1,5 +1,6 @@
 #include "fit/monotone_cubic_fit.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -10,6 +11,7 @@
 
 #include "core/input_error.hpp"
 #include "core/random.hpp"
+#include "core/stopped.hpp"
 #include "gearbox/curve.hpp"
 
 namespace gearshift::fit {
@@ -94,6 +96,15 @@ TEST(MonotoneCubicFit, BadInputsAreInputErrorsNamingFit) {
   EXPECT_THROW(refine_monotone_cubic({0.0, 1.0}, {0.0}, start), InputError);
   EXPECT_THROW(refine_monotone_cubic({0.0, 1.0}, {0.0, 1.0}, PiecewiseLinearFit{}), InputError);
   EXPECT_THROW(fit_monotone_cubic({0.0}, {0.0}), InputError);
+}
+
+// A stop is heard in the linear start and in every refinement: Stopped.
+TEST(MonotoneCubicFit, AStopRequestedThrowsStopped) {
+  const Data d = smooth_step(500, 0.5, 4);
+  std::atomic<bool> stop{true};
+  EXPECT_THROW((void)fit_monotone_cubic(d.x, d.y, {}, &stop), Stopped);
+  const FitResult linear = fit_piecewise_linear(d.x, d.y);
+  EXPECT_THROW((void)refine_monotone_cubic(d.x, d.y, linear.best(), &stop), Stopped);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "fit/piecewise_linear_fit.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -12,6 +13,7 @@
 
 #include "core/input_error.hpp"
 #include "core/random.hpp"
+#include "core/stopped.hpp"
 #include "fit/segment_count.hpp"
 
 namespace gearshift::fit {
@@ -374,6 +376,14 @@ TEST(PiecewiseLinearFit, BadInputsAreInputErrorsNamingFit) {
   too_long.min_segment_length = 5.0;
   expect_fit_error({0.0, 1.0, 2.0}, {0.0, 1.0, 0.0}, too_long, "no segment count");
   EXPECT_THROW(difference_noise_sigma({0.0}, {1.0}), InputError);
+}
+
+// A stop (SIGINT in `gearshift fit`) is heard inside the fit: Stopped,
+// rather than a fit of every segment count first.
+TEST(PiecewiseLinearFit, AStopRequestedThrowsStopped) {
+  const Data d = noisy_polyline({0.0, 1.0, 2.0}, {0.0, 1.0, 0.0}, 2000, 0.05, 3);
+  std::atomic<bool> stop{true};
+  EXPECT_THROW((void)fit_piecewise_linear(d.x, d.y, {}, &stop), Stopped);
 }
 
 }  // namespace piecewise_linear_fit_test

@@ -499,6 +499,20 @@ TEST_F(CsvTelemetryLoggerTest, DestructorStopsAndPublishesTheLog) {
   EXPECT_EQ(read_lines(path).size(), 51U);
 }
 
+// A run cut short (a stop, an error) leaves no log: neither the partial
+// file nor a new log, and an earlier complete log stays as it was.
+TEST_F(CsvTelemetryLoggerTest, DiscardRemovesThePartialFileAndKeepsAnEarlierLog) {
+  const std::string path = log_path("run.csv");
+  std::ofstream(path) << "an earlier log\n";
+  {
+    CsvTelemetryLogger logger(path, *ring_);
+    produce(*ring_, 50);
+    logger.discard();
+    EXPECT_FALSE(fs::exists(path + ".partial"));
+  }
+  EXPECT_EQ(read_file(path), "an earlier log\n");
+}
+
 TEST_F(CsvTelemetryLoggerTest, StopTwiceIsHarmless) {
   const std::string path = log_path("run.csv");
   CsvTelemetryLogger logger(path, *ring_);

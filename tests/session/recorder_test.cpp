@@ -3,6 +3,7 @@
 #include "session/recorder.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "io/gearbox_loader.hpp"
 #include "io/gearbox_model_loader.hpp"
@@ -240,6 +242,25 @@ TEST(Recorder, BadInputNamesTheOption) {
   } catch (const InputError& error) {
     EXPECT_EQ(error.where(), "--model");
   }
+}
+
+// A stop (SIGINT in the CLI) ends the recording within a sample of being
+// asked: Stopped, and the progress heard no more of it.
+TEST(Recorder, AStopRequestedWhileRecordingThrowsStoppedAtOnce) {
+  RecorderOptions options;
+  options.maneuver = "dynamic:all";
+  options.rate_hz = 500.0;
+  std::atomic<bool> stop{false};
+  double last_heard = 0.0;
+  const ProgressCallback progress = [&](double fraction, std::string_view) {
+    last_heard = fraction;
+    if (fraction >= 0.1) {
+      stop = true;
+    }
+  };
+  EXPECT_THROW((void)record(c635(), "c635", options, progress, &stop), Stopped);
+  EXPECT_GE(last_heard, 0.1);
+  EXPECT_LT(last_heard, 0.12);
 }
 
 }  // namespace

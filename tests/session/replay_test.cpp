@@ -12,6 +12,7 @@
 #include "session/replay.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -24,6 +25,7 @@
 
 #include "core/input_error.hpp"
 #include "core/random.hpp"
+#include "core/stopped.hpp"
 #include "gearbox/gearbox_profile.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
@@ -291,6 +293,25 @@ TEST(Validation, ReplayIsDeterministicForASeed) {
   EXPECT_EQ(a.rendered.time_s, piece.time_s);
   EXPECT_EQ(a.rendered.force_engagement_n, b.rendered.force_engagement_n);
   EXPECT_EQ(a.rendered.engagement_m, b.rendered.engagement_m);
+}
+
+// A stop ends the replay within a control cycle of being asked: Stopped, and
+// no comparison runs on half a replay.
+TEST(Validation, AStopRequestedDuringTheReplayThrowsStoppedAtOnce) {
+  std::atomic<bool> stop{false};
+  double last_heard = 0.0;
+  const ProgressCallback progress = [&](double fraction, std::string_view stage) {
+    EXPECT_EQ(stage, "replaying");
+    last_heard = fraction;
+    if (fraction >= 0.05) {
+      stop = true;
+    }
+  };
+  EXPECT_THROW((void)validate_profile(io::load_gearbox_profile("c635"), c635_recording(), {},
+                                      progress, &stop),
+               Stopped);
+  EXPECT_GE(last_heard, 0.05);
+  EXPECT_LT(last_heard, 0.07);
 }
 
 TEST(Validation, RecordingOutsideTheWorkspaceIsAnInputErrorNamingTheLine) {

@@ -3,14 +3,18 @@
 // friction, cogging, encoder noise), with each stability method. The wall
 // stiffness is a multiple of Colgate's passive limit 2 b / T of the device
 // alone (b = 0.378 N s/m at the knob: 756 N/m at 1 kHz, 3024 N/m at 4 kHz).
+#include <atomic>
 #include <cmath>
+#include <filesystem>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "core/input_error.hpp"
 #include "core/random.hpp"
+#include "core/stopped.hpp"
 #include "io/device_preset.hpp"
 #include "randomized_budget.hpp"
 #include "session/stability_experiments.hpp"
@@ -280,6 +284,21 @@ TEST(GearDamping, TheAccelerationColumnIsTheMassOfTheHandAndTheKnob) {
 
 TEST(GearDamping, NeedsAGearbox) {
   EXPECT_THROW(identify_gear_damping(SimulationOptions{}), InputError);
+}
+
+// A stop (SIGINT in the CLI) ends a wall run at the next control cycle: the
+// run throws Stopped and leaves no log, not even a partial one.
+TEST(WallContact, AStopThrowsStoppedAndLeavesNoLog) {
+  const std::filesystem::path log = std::filesystem::path(testing::TempDir()) /
+                                    ("gearshift_wall_stop_" + std::to_string(::getpid()) + ".csv");
+  std::atomic<bool> stop{true};
+  WallExperimentOptions options;
+  options.log_path = log.string();
+  options.stop = &stop;
+  EXPECT_THROW((void)run_wall_experiment(options), Stopped);
+  EXPECT_FALSE(std::filesystem::exists(log));
+  EXPECT_FALSE(std::filesystem::exists(log.string() + ".partial"));
+  EXPECT_THROW((void)run_comparison(options, 5.0), Stopped);
 }
 
 }  // namespace

@@ -301,7 +301,7 @@ def stability_html(data, out_dir, specs):
         f"With a light grip stability is not monotone in K, so read the points as boundary "
         f"points. Next to them, the analytic lines and the port-energy test of an ideal position "
         f"source with no hand (no method, no delay; docs/stability.md), which reproduces them."
-        + ("" if z["complete"] else " <b>Interrupted: incomplete.</b>") + "</p>")
+        "</p>")
     out.append('<div class="figures single">' + "".join(
         figure_html(s, out_dir, "Lines: closed-loop limits per method (a triangle: stable up to "
                     "the search ceiling). Dashed: Colgate's passivity line 2(b&minus;|B|)/T; "
