@@ -7,4 +7,5 @@ gearshift_test(gearshift_io_tests
     recording_test.cpp
     gearbox_writer_test.cpp
     input_file_test.cpp
+    command_files_test.cpp
   LIBS gearshift_io)
