@@ -55,9 +55,9 @@ test: check-format lint build-cli test-asan test-tsan
 
 demo: build-cli
 	@mkdir -p out
-	@$(GEARSHIFT) simulate --gearbox c635 --grip firm --method tdpa --log out/demo.csv
+	@$(GEARSHIFT) simulate --gearbox c635 --grip firm --method tdpa --log out/demo.csv --force
 	@echo "demo: telemetry log in out/demo.csv (columns: docs/telemetry.md)"
-	@$(GEARSHIFT) report out/demo.csv --recording data/recordings/c635-static.csv --profile c635 -o out/report
+	@$(GEARSHIFT) report out/demo.csv --recording data/recordings/c635-static.csv --profile c635 -o out/report --force
 	@echo "demo: report in out/report/report.html"
 
 # The Google Benchmark suite, then the control thread's wake-up latency next

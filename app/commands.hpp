@@ -39,10 +39,17 @@ inline CLI::Validator non_negative_integer() {
       "UINT");
 }
 
+// --force on every command that writes files: an output that exists is
+// replaced only with it (io/command_files.hpp; an input, never).
+inline CLI::Option* add_force_flag(CLI::App* cmd, bool& force) {
+  return cmd->add_flag("--force", force,
+                       "Replace output files that exist (never one of this command's inputs)");
+}
+
 // Exit statuses shared by all commands.
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitFault = 1;     // the session ended in a latched fault
-inline constexpr int kExitBadInput = 2;  // bad arguments or input files
-inline constexpr int kExitInterrupted = 130;
+inline constexpr int kExitFault = 1;          // the session ended in a latched fault
+inline constexpr int kExitBadInput = 2;       // bad arguments or input files, an output refused
+inline constexpr int kExitInterrupted = 130;  // stopped by SIGINT or SIGTERM
 
 }  // namespace gearshift::app

@@ -16,16 +16,18 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include "commands.hpp"
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
 #include "extract/extraction.hpp"
 #include "extract/segmentation.hpp"
 #include "gearbox/gearbox_profile.hpp"
+#include "io/command_files.hpp"
 #include "io/gearbox_loader.hpp"
 #include "io/gearbox_writer.hpp"
 #include "io/recording.hpp"
+#include "progress_bar.hpp"
 
 namespace gearshift::app {
 namespace {
@@ -37,40 +39,7 @@ struct ExtractArgs {
   bool allow_missing{false};
   bool progress{false};
   bool json{false};
-};
-
-// A one-line progress bar on stderr, redrawn in place.
-class ProgressBar {
- public:
-  explicit ProgressBar(bool enabled) : enabled_(enabled) {}
-  ProgressBar(const ProgressBar&) = delete;
-  ProgressBar& operator=(const ProgressBar&) = delete;
-  ~ProgressBar() { finish(); }
-
-  void update(double fraction, std::string_view stage) {
-    if (!enabled_) {
-      return;
-    }
-    constexpr int kWidth = 30;
-    const int filled = static_cast<int>(std::lround(std::clamp(fraction, 0.0, 1.0) * kWidth));
-    std::string label(stage.substr(0, 40));
-    std::fprintf(stderr, "\r[%s%s] %3d%% %-40s",
-                 std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                 std::string(static_cast<std::size_t>(kWidth - filled), '.').c_str(),
-                 static_cast<int>(std::lround(fraction * 100.0)), label.c_str());
-    std::fflush(stderr);
-    drawn_ = true;
-  }
-  void finish() {
-    if (drawn_) {
-      std::fputc('\n', stderr);
-      drawn_ = false;
-    }
-  }
-
- private:
-  bool enabled_;
-  bool drawn_{false};
+  bool force{false};
 };
 
 nlohmann::json optional_number(const std::optional<double>& value) {
@@ -207,23 +176,34 @@ void add_extract_command(CLI::App& parent, Action& action) {
   cmd->add_flag("--progress", args->progress,
                 "Show the progress bar on stderr even when it is not a terminal");
   cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the summary");
+  add_force_flag(cmd, args->force);
   cmd->callback([args, &action]() {
     action = [args]() {
+      io::CommandFiles files;
+      for (const std::string& recording : args->recordings) {
+        files.input(recording);
+      }
+      files.named_input(args->pattern);
+      files.output_file(args->output, "-o");
+      files.check(args->force);
       const gearbox::GearboxProfile pattern = io::load_gearbox_profile(args->pattern, "--pattern");
-      ProgressBar bar(args->progress || isatty(fileno(stderr)) != 0);
+      ProgressBar bar(args->progress);
       std::vector<io::Recording> recordings;
       recordings.reserve(args->recordings.size());
       for (std::size_t i = 0; i < args->recordings.size(); ++i) {
         bar.update(0.05 * static_cast<double>(i) / static_cast<double>(args->recordings.size()),
                    "reading " + args->recordings[i]);
         recordings.push_back(io::read_recording(args->recordings[i]));
+        throw_if_stopped(&g_stop_requested);
       }
       extract::ExtractionOptions options;
       options.allow_missing_gears = args->allow_missing;
       const extract::ExtractionResult result = extract::extract_profile(
-          recordings, pattern, options, [&bar](double fraction, std::string_view stage) {
+          recordings, pattern, options,
+          [&bar](double fraction, std::string_view stage) {
             bar.update(0.05 + 0.95 * fraction, stage);
-          });
+          },
+          &g_stop_requested);
       bar.update(1.0, "writing " + args->output);
       bar.finish();
       io::write_gearbox_profile(args->output, result.profile);

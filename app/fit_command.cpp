@@ -114,14 +114,15 @@ int run_fit(const FitArgs& args) {
   std::size_t chosen = 0;
   double noise_sigma = 0.0;
   if (args.shape == "linear") {
-    const fit::FitResult result = fit::fit_piecewise_linear(x, y, options);
+    const fit::FitResult result = fit::fit_piecewise_linear(x, y, options, &g_stop_requested);
     for (const fit::PiecewiseLinearFit& f : result.fits) {
       rows.push_back({f.segments, f.sse, f.sse_before_polish, 0.0, f.knots_x, f.knots_y});
     }
     chosen = result.chosen;
     noise_sigma = result.noise_sigma;
   } else {
-    const fit::MonotoneCubicResult result = fit::fit_monotone_cubic(x, y, options);
+    const fit::MonotoneCubicResult result =
+        fit::fit_monotone_cubic(x, y, options, &g_stop_requested);
     for (const fit::MonotoneCubicFit& f : result.fits) {
       rows.push_back({f.segments, f.sse, f.sse_linear_knots, 0.0, f.knots_x, f.knots_y});
     }

@@ -5,13 +5,16 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "core/input_error.hpp"
+#include "io/command_files.hpp"
 #include "io/recording.hpp"
+#include "progress_bar.hpp"
 #include "session/recorder.hpp"
 #include "sim/hand.hpp"
 
@@ -22,6 +25,8 @@ struct RecordArgs {
   session::RecorderOptions options;
   std::string output;
   bool json{false};
+  bool progress{false};
+  bool force{false};
 };
 
 std::size_t count_synchronized(const session::RecordingTruth& truth) {
@@ -70,6 +75,9 @@ void add_record_command(CLI::App& parent, Action& action) {
                   "Position sensor noise: Gaussian standard deviation per axis, m (0: none)")
       ->default_str("5e-05");
   cmd->add_flag("--json", args->json, "Print one JSON object (summary and truth) on stdout");
+  cmd->add_flag("--progress", args->progress,
+                "Show the progress bar on stderr even when it is not a terminal");
+  add_force_flag(cmd, args->force);
 
   cmd->callback([args, &action]() {
     action = [args]() {
@@ -85,7 +93,17 @@ void add_record_command(CLI::App& parent, Action& action) {
       if (args->output.empty()) {
         throw InputError("--output", "expected a file name for the recording");
       }
-      const session::RecordResult result = session::record(args->options);
+      io::CommandFiles files;
+      files.named_input(args->options.model);
+      files.output_file(args->output, "-o");
+      files.check(args->force);
+      ProgressBar bar(args->progress);
+      bar.update(0.0, "loading " + args->options.model);
+      const session::RecordResult result = session::record(
+          args->options,
+          [&bar](double fraction, std::string_view stage) { bar.update(fraction, stage); },
+          &g_stop_requested);
+      bar.finish();
       io::write_recording(args->output, result.recording);
       const std::size_t samples = result.recording.size();
       if (args->json) {

@@ -17,6 +17,8 @@
 
 #include "commands.hpp"
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
+#include "io/command_files.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "report/report_data.hpp"
@@ -31,6 +33,7 @@ struct ReportArgs {
   report::ReportOptions options;
   std::string zwidth_methods{"none,tdpa,mmbpa"};
   bool no_stability{false};
+  bool force{false};
 };
 
 // "none,tdpa:amax=200,vmin=0.001,mmbpa" -> none | tdpa:amax=200,vmin=0.001 |
@@ -83,17 +86,21 @@ int run_report(const ReportArgs& args) {
   options.stability.zwidth_methods = split_method_list(args.zwidth_methods);
   // Cheap checks first: a refused directory or a missing tool is said before
   // the simulations run.
-  report::check_output_dir(options.output_dir);
+  io::CommandFiles files;
+  files.input(options.log_path);
+  files.input(options.recording_path);
+  files.named_input(options.profile);
+  files.named_input(options.device);
+  files.output_directory(options.output_dir, "-o", report::report_file_patterns());
+  files.check(args.force);
   check_stability_options(options.stability);
   const report::ReportInputs inputs = report::load_report_inputs(options);
   const std::string python = report::python_interpreter();
   report::check_python(python);
   const nlohmann::json data = report::build_report_data(inputs, options, &g_stop_requested);
-  if (g_stop_requested.load()) {
-    return kExitInterrupted;
-  }
+  throw_if_stopped(&g_stop_requested);  // the experiments stopped short: no report of that
   const report::WrittenReport written =
-      report::write_report(data, options.output_dir, python, &g_stop_requested);
+      report::write_report(data, options.output_dir, python, args.force, &g_stop_requested);
   const double total_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::size_t pngs = 0;
@@ -131,8 +138,10 @@ void add_report_command(CLI::App& parent, Action& action) {
                   "Telemetry log CSV of gearshift simulate --log (docs/telemetry.md)")
       ->required();
   cmd->add_option("-o,--output", args->options.output_dir,
-                  "Report directory (created; an earlier report there is replaced)")
+                  "Report directory (created; one that holds anything needs --force, and then "
+                  "only the report's files in it are replaced)")
       ->required();
+  add_force_flag(cmd, args->force);
   cmd->add_option("--recording", args->options.recording_path,
                   "Recording CSV to show next to the log (docs/recording-format.md)");
   cmd->add_option("--profile", args->options.profile,
@@ -162,8 +171,6 @@ void add_report_command(CLI::App& parent, Action& action) {
       } catch (const report::ToolError& e) {
         std::fprintf(stderr, "gearshift: error: %s\n", e.what());
         return kExitFault;
-      } catch (const report::Interrupted&) {
-        return kExitInterrupted;
       }
     };
   });

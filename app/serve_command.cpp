@@ -16,6 +16,7 @@
 #include "control/realtime.hpp"
 #include "control/timing_stats.hpp"
 #include "core/input_error.hpp"
+#include "io/command_files.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "serve/dashboard_server.hpp"
@@ -35,6 +36,7 @@ struct ServeArgs {
   double duration_s{0.0};
   bool no_realtime{false};
   std::string summary_json;  // empty: none
+  bool force{false};
 };
 
 // The run's figures for scripts (scripts/bench-dashboard.sh), written whole
@@ -106,6 +108,11 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   if (args.options.max_consecutive_overruns < 0) {
     throw InputError("--overrun-limit", "expected 0 (never) or a positive number of overruns");
   }
+  io::CommandFiles files;
+  files.named_input(args.options.device);
+  files.named_input(args.options.gearbox);
+  files.output_file(args.summary_json, "--summary-json");
+  files.check(args.force);
   if (!args.summary_json.empty()) {
     check_writable(args.summary_json);
   }
@@ -234,6 +241,7 @@ void add_serve_command(CLI::App& parent, Action& action) {
       ->default_str("5");
   cmd->add_option("--summary-json", args->summary_json,
                   "Write the run's cycle timing and counts as JSON to this file at the end");
+  add_force_flag(cmd, args->force);
 
   cmd->callback([cmd, args, &action]() {
     const bool duration_given = cmd->count("--duration") > 0;

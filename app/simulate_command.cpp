@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "control/realtime.hpp"
+#include "io/command_files.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "session/simulation_session.hpp"
@@ -26,6 +27,7 @@ struct SimulateArgs {
   double shift_speed_m_s{0.0};
   std::string fault_dump;  // --fault-dump as given (empty: the default)
   bool json{false};
+  bool force{false};
 };
 
 std::string mm(Vec2 v) { return fmt::format("({:+6.1f}, {:+6.1f})", v.x * 1e3, v.y * 1e3); }
@@ -198,6 +200,7 @@ void add_simulate_command(CLI::App& parent, Action& action) {
                   "Pin the real-time control thread to this CPU (default: any)")
       ->needs(realtime_flag);
   cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the summary");
+  add_force_flag(cmd, args->force);
 
   cmd->callback([cmd, args, &action]() {
     if (cmd->count("--rate") > 0) {
@@ -219,6 +222,12 @@ void add_simulate_command(CLI::App& parent, Action& action) {
                                           : args->options.log_path + ".fault.csv";
     }
     action = [args]() {
+      io::CommandFiles files;
+      files.named_input(args->options.device);
+      files.named_input(args->options.gearbox);
+      files.output_file(args->options.log_path, "--log");
+      files.output_file(args->options.fault_dump_path, "--fault-dump");
+      files.check(args->force);
       if (args->options.realtime) {
         // Before anything is set up or written.
         control::RealtimeSettings realtime{};

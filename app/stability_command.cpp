@@ -14,6 +14,7 @@
 
 #include "commands.hpp"
 #include "core/input_error.hpp"
+#include "io/command_files.hpp"
 #include "io/device_preset.hpp"
 #include "session/simulation_session.hpp"
 #include "session/stability_experiments.hpp"
@@ -29,7 +30,18 @@ struct WallArgs {
   session::WallExperimentOptions options;
   double rate_hz{0.0};
   bool json{false};
+  bool force{false};
 };
+
+// Before the experiments run: the device's file is no output, --log is not
+// an input and replaces a file only with --force. Ctrl-C stops the runs.
+void prepare(WallArgs& args) {
+  io::CommandFiles files;
+  files.named_input(args.options.device);
+  files.output_file(args.options.log_path, "--log");
+  files.check(args.force);
+  args.options.stop = &g_stop_requested;
+}
 
 void add_wall_options(CLI::App* cmd, WallArgs& args, bool with_method) {
   if (with_method) {
@@ -49,7 +61,8 @@ void add_wall_options(CLI::App* cmd, WallArgs& args, bool with_method) {
   cmd->add_option("--estimator", args.options.estimator,
                   "Velocity estimator (bd, foaw-end, foaw-best, antispike+...)")
       ->default_str("bd");
-  cmd->add_option("--force", args.options.push_force_n, "Push into the wall, N")->default_str("20");
+  cmd->add_option("--push-force", args.options.push_force_n, "Push into the wall, N")
+      ->default_str("20");
   cmd->add_option("--hold", args.options.hold_s, "Hold time (half still, half dithered), s")
       ->default_str("2");
   cmd->add_option("--approach-speed", args.options.approach_speed_m_s,
@@ -57,6 +70,7 @@ void add_wall_options(CLI::App* cmd, WallArgs& args, bool with_method) {
       ->default_str("0.1");
   cmd->add_option("--seed", args.options.seed, "Noise seed")->default_str("1");
   cmd->add_option("--log", args.options.log_path, "Write the per-cycle telemetry CSV here");
+  add_force_flag(cmd, args.force);
   cmd->add_option("--contact", args.options.contact_steps,
                   "Replace the press/hold/release with these maneuver steps once the knob is at "
                   "the wall (e.g. 'push:engagement:10:0.2;push:engagement:4:0.1'; "
@@ -97,6 +111,7 @@ void add_wall(CLI::App* parent, Action& action) {
       args->options.rate_hz = args->rate_hz;
     }
     action = [args]() {
+      prepare(*args);
       const session::WallExperimentResult r = session::run_wall_experiment(args->options);
       if (args->json) {
         std::puts(session::to_json(r).dump(2).c_str());
@@ -124,6 +139,7 @@ void add_compare(CLI::App* parent, Action& action) {
       args->options.rate_hz = args->rate_hz;
     }
     action = [args, fixed]() {
+      prepare(*args);
       const auto rows = session::run_comparison(args->options, *fixed);
       if (args->json) {
         nlohmann::json out = nlohmann::json::array();
@@ -174,6 +190,7 @@ void add_limit(CLI::App* parent, Action& action) {
       args->options.rate_hz = args->rate_hz;
     }
     action = [args, range]() {
+      prepare(*args);
       const session::StiffnessSearch s =
           session::max_stable_wall_stiffness(args->options, range->first, range->second);
       const double colgate =
@@ -248,6 +265,7 @@ struct ZwidthArgs {
   double band{0.1};
   int points{16};
   bool json{false};
+  bool force{false};
 };
 
 void add_zwidth(CLI::App* parent, Action& action) {
@@ -270,10 +288,15 @@ void add_zwidth(CLI::App* parent, Action& action) {
       ->check(CLI::Range(15, 200));
   cmd->add_option("--csv", args->csv, "CSV for plotting (boundary and a 10 x B grid)")
       ->default_str("zwidth.csv");
+  add_force_flag(cmd, args->force);
   cmd->add_flag("--json", args->json, "Print JSON instead of the table");
   cmd->callback([cmd, args, &action]() {
     const bool rate_given = cmd->count("--rate") > 0;
     action = [args, rate_given]() {
+      io::CommandFiles files;
+      files.named_input(args->port.device);
+      files.output_file(args->csv, "--csv");
+      files.check(args->force);
       const PortDevice device =
           port_device(args->port.device, rate_given ? std::optional<double>(args->port.rate_hz)
                                                     : std::optional<double>());
@@ -456,7 +479,8 @@ void add_identify(CLI::App* parent, Action& action) {
   options->grip = "firm";
   cmd->callback([options, json, &action]() {
     action = [options, json]() {
-      const std::vector<session::GearDamping> gears = session::identify_gear_damping(*options);
+      const std::vector<session::GearDamping> gears =
+          session::identify_gear_damping(*options, &g_stop_requested);
       const std::string spec = session::adaptive_spec(gears);
       if (*json) {
         nlohmann::json list = nlohmann::json::array();

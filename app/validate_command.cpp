@@ -9,15 +9,18 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "core/input_error.hpp"
+#include "io/command_files.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "io/recording.hpp"
+#include "progress_bar.hpp"
 #include "session/replay.hpp"
 
 namespace gearshift::app {
@@ -31,6 +34,8 @@ struct ValidateArgs {
   double max_rms_percent{0.0};
   double max_travel_rms_percent{0.0};
   bool json{false};
+  bool progress{false};
+  bool force{false};
 };
 
 std::string value_or_dash(const std::optional<double>& value, double scale, int decimals) {
@@ -144,6 +149,9 @@ void add_validate_command(CLI::App& parent, Action& action) {
       ->default_str(args->options.stability);
   cmd->add_option("--rendered", args->rendered_path,
                   "Also write the rendered recording (same format and time base) here");
+  cmd->add_flag("--progress", args->progress,
+                "Show the progress bar on stderr even when it is not a terminal");
+  add_force_flag(cmd, args->force);
 
   cmd->callback([cmd, args, &action]() {
     const bool has_limit = cmd->count("--max-rms-percent") > 0;
@@ -156,9 +164,21 @@ void add_validate_command(CLI::App& parent, Action& action) {
       };
       check_limit(has_limit, args->max_rms_percent, "--max-rms-percent");
       check_limit(has_travel_limit, args->max_travel_rms_percent, "--max-travel-rms-percent");
+      io::CommandFiles files;
+      files.named_input(args->profile);
+      files.input(args->recording);
+      files.named_input(args->options.device);
+      files.output_file(args->rendered_path, "--rendered");
+      files.check(args->force);
+      ProgressBar bar(args->progress);
+      bar.update(0.0, "reading " + args->recording);
       const gearbox::GearboxProfile profile = io::load_gearbox_profile(args->profile, "--profile");
       const io::Recording recording = io::read_recording(args->recording);
-      const session::Validation v = session::validate_profile(profile, recording, args->options);
+      const session::Validation v = session::validate_profile(
+          profile, recording, args->options,
+          [&bar](double fraction, std::string_view stage) { bar.update(fraction, stage); },
+          &g_stop_requested);
+      bar.finish();
       if (!args->rendered_path.empty()) {
         io::write_recording(args->rendered_path, v.replay.rendered);
       }

@@ -39,6 +39,10 @@ struct CliOptions {
   double signal_after_s{-1.0};
   int signal_number{SIGINT};
   std::filesystem::path wait_for_log;  // LOG (read as LOG.partial while it runs)
+  // Non-empty: the delay starts once the child's stderr holds this text (a
+  // --progress line: the command is working), so a slow start cannot make
+  // the signal come before the work.
+  std::string wait_for_stderr;
   // > 0: the child is killed (SIGKILL) this long after the start.
   double timeout_s{-1.0};
 };
@@ -89,6 +93,13 @@ inline CliResult run_process(const std::string& executable, const std::vector<st
       const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
       while (std::chrono::steady_clock::now() < give_up && count_lines(read_text(partial)) <= 200) {
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
+    if (!options.wait_for_stderr.empty()) {
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+      while (std::chrono::steady_clock::now() < give_up &&
+             read_text(err_path).find(options.wait_for_stderr) == std::string::npos) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
       }
     }
     std::this_thread::sleep_for(std::chrono::duration<double>(options.signal_after_s));

@@ -21,6 +21,8 @@
 #include <unistd.h>
 
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
+#include "io/command_files.hpp"
 #include "report/report_scripts.hpp"
 
 namespace gearshift::report {
@@ -45,7 +47,6 @@ class RemoveOnExit {
       fs::remove_all(path_, ignored);
     }
   }
-  void release() { path_.clear(); }
 
  private:
   fs::path path_;
@@ -145,19 +146,56 @@ int run_script(const std::vector<std::string>& argv, const fs::path& log,
       throw ToolError(
           fmt::format("python: waiting for {} failed: {}", argv[0], std::strerror(errno)));
     }
-    if (stop != nullptr && stop->load()) {
+    if (stop_requested(stop)) {
       kill(pid, SIGTERM);
       while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
       }
-      throw Interrupted();
+      throw Stopped();
     }
     std::this_thread::sleep_for(kPollInterval);
   }
 }
 
-bool is_empty_directory(const fs::path& path) {
-  std::error_code error;
-  return fs::is_directory(path, error) && fs::is_empty(path, error) && !error;
+fs::path make_partial_dir(const fs::path& target) {
+  std::string pattern = target.string() + ".partial-XXXXXX";
+  if (mkdtemp(pattern.data()) == nullptr) {
+    throw InputError("-o", fmt::format("cannot create a directory beside '{}': {}", target.string(),
+                                       std::strerror(errno)));
+  }
+  return fs::path(pattern);
+}
+
+void check_output_dir(const std::string& dir, bool force) {
+  io::CommandFiles files;
+  files.output_directory(dir, "-o", report_file_patterns());
+  files.check(force);
+}
+
+// Moves the finished files into an existing `target`, each replacing the
+// file of its name there (report.html, the page that names the others,
+// last). Every target is checked first, so a name taken by a directory
+// stops the move before anything is replaced.
+void move_files_into(const fs::path& partial, const fs::path& target,
+                     std::vector<std::string> names) {
+  std::stable_partition(names.begin(), names.end(),
+                        [](const std::string& name) { return name != kHtmlFileName; });
+  for (const std::string& name : names) {
+    std::error_code error;
+    const fs::file_status status = fs::symlink_status(target / name, error);
+    if (fs::exists(status) && !fs::is_regular_file(status) && !fs::is_symlink(status)) {
+      throw InputError("-o", fmt::format("cannot write '{}': a directory or another file "
+                                         "that is not a regular file has its name",
+                                         (target / name).string()));
+    }
+  }
+  for (const std::string& name : names) {
+    std::error_code error;
+    fs::rename(partial / name, target / name, error);
+    if (error) {
+      throw InputError("-o", fmt::format("cannot move '{}' into '{}': {}", name, target.string(),
+                                         error.message()));
+    }
+  }
 }
 
 }  // namespace
@@ -178,44 +216,19 @@ void check_python(const std::string& python) {
   }
 }
 
-void check_output_dir(const std::string& dir) {
-  if (dir.empty()) {
-    throw InputError("-o", "expected an output directory, e.g. -o out/report");
-  }
-  const fs::path path = normalized(dir);
-  std::error_code error;
-  const fs::file_status status = fs::status(path, error);
-  if (!fs::exists(status)) {
-    return;
-  }
-  if (!fs::is_directory(status)) {
-    throw InputError("-o", fmt::format("'{}' exists and is not a directory; expected a new "
-                                       "directory or an earlier report",
-                                       dir));
-  }
-  if (!fs::exists(path / kDataFileName, error) && !is_empty_directory(path)) {
-    throw InputError("-o", fmt::format("'{}' exists and is not a gearshift report (no {}); "
-                                       "choose a new directory or remove it",
-                                       dir, kDataFileName));
-  }
-}
+std::vector<std::string> report_file_patterns() { return {kHtmlFileName, kDataFileName, "*.png"}; }
 
 WrittenReport write_report(const nlohmann::json& data, const std::string& dir,
-                           const std::string& python, const std::atomic<bool>* stop) {
-  check_output_dir(dir);
+                           const std::string& python, bool force, const std::atomic<bool>* stop) {
+  check_output_dir(dir, force);
   check_python(python);
   const fs::path target = normalized(dir);
-  const fs::path partial = fs::path(target.string() + ".partial-" + std::to_string(getpid()));
   std::error_code error;
-  fs::remove_all(partial, error);
   if (target.has_parent_path()) {
     fs::create_directories(target.parent_path(), error);
   }
-  if (!fs::create_directory(partial, error) || error) {
-    throw InputError("-o", fmt::format("cannot create '{}': {}", partial.string(),
-                                       error ? error.message() : "it exists"));
-  }
-  RemoveOnExit partial_guard(partial);
+  const fs::path partial = make_partial_dir(target);
+  const RemoveOnExit partial_guard(partial);
   write_all(partial / kDataFileName, data.dump());
 
   const fs::path scripts = make_temp_dir();
@@ -230,9 +243,8 @@ WrittenReport write_report(const nlohmann::json& data, const std::string& dir,
                                 log, stop);
   const double script_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (stop != nullptr && stop->load()) {
-    throw Interrupted();  // Ctrl-C reaches the script too: its failure is the stop
-  }
+  // Ctrl-C reaches the script too: its failure is the stop.
+  throw_if_stopped(stop);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     const std::string output = last_line(read_all(log));
     if (WIFEXITED(status) && WEXITSTATUS(status) == kMissingModuleStatus) {
@@ -246,8 +258,8 @@ WrittenReport write_report(const nlohmann::json& data, const std::string& dir,
                                 WIFEXITED(status) ? WEXITSTATUS(status) : WTERMSIG(status),
                                 output.empty() ? "" : ": ", output));
   }
-  // Everything the data promised must be there.
-  std::vector<std::string> expected = {kHtmlFileName};
+  // Everything the data promised must be there; only that moves into `dir`.
+  std::vector<std::string> expected = {kDataFileName, kHtmlFileName};
   for (const nlohmann::json& figure : data.at("figures")) {
     expected.push_back(figure.at("file").get<std::string>());
   }
@@ -257,36 +269,22 @@ WrittenReport write_report(const nlohmann::json& data, const std::string& dir,
       throw ToolError(fmt::format("the report script did not write {}", name));
     }
   }
-  WrittenReport written;
-  for (const fs::directory_entry& entry : fs::directory_iterator(partial)) {
-    written.files.push_back(entry.path().filename().string());
-  }
-  std::sort(written.files.begin(), written.files.end());
+  std::sort(expected.begin(), expected.end());
+  expected.erase(std::unique(expected.begin(), expected.end()), expected.end());
 
-  // Into place. An earlier report is moved aside first and removed once the
-  // new one is there, so a failed rename leaves the earlier one.
-  check_output_dir(dir);  // nothing else appeared there meanwhile
-  const fs::path old = fs::path(target.string() + ".old-" + std::to_string(getpid()));
-  const bool replacing = fs::exists(target, error);
-  if (replacing) {
-    fs::remove_all(old, error);
-    fs::rename(target, old, error);
+  // Into place: nothing else may have appeared there meanwhile.
+  check_output_dir(dir, force);
+  if (!fs::exists(target, error)) {
+    fs::rename(partial, target, error);
     if (error) {
-      throw InputError("-o", fmt::format("cannot replace '{}': {}", dir, error.message()));
+      throw InputError("-o",
+                       fmt::format("cannot move the report into '{}': {}", dir, error.message()));
     }
+  } else {
+    move_files_into(partial, target, expected);
   }
-  fs::rename(partial, target, error);
-  if (error) {
-    const std::string message = error.message();
-    if (replacing) {
-      fs::rename(old, target, error);
-    }
-    throw InputError("-o", fmt::format("cannot move the report into '{}': {}", dir, message));
-  }
-  partial_guard.release();
-  if (replacing) {
-    fs::remove_all(old, error);
-  }
+  WrittenReport written;
+  written.files = expected;
   written.dir = target.string();
   written.html_path = (target / kHtmlFileName).string();
   written.script_s = script_s;

@@ -1,9 +1,11 @@
 // Writing a report directory (docs/report.md): report-data.json from the C++
 // side, then the embedded plotting script (report_scripts(), written to a
 // temporary directory) run by Debian's python3 with matplotlib draws the
-// PNGs and report.html. Nothing is half-written: everything goes into the
-// sibling DIR.partial-PID, which replaces DIR only when complete, and only if
-// DIR is absent or is an earlier gearshift report (holds report-data.json).
+// PNGs and report.html. Nothing is half-written: everything goes into a fresh
+// sibling DIR.partial-XXXXXX and moves into DIR only when complete. DIR may
+// be absent or empty; a DIR that holds anything needs `force`, and then only
+// the report's own files in it are replaced (report_file_patterns()):
+// nothing else there, subfolders included, is touched.
 #pragma once
 
 #include <atomic>
@@ -34,9 +36,9 @@ std::string python_interpreter();
 // ToolError unless `python` is an executable file.
 void check_python(const std::string& python);
 
-// InputError("-o", ...) unless `dir` is absent or an earlier report
-// (a directory holding report-data.json).
-void check_output_dir(const std::string& dir);
+// The files a report writes in its directory, as io::CommandFiles patterns:
+// report.html, report-data.json and the figures (*.png).
+std::vector<std::string> report_file_patterns();
 
 struct WrittenReport {
   std::string dir;
@@ -45,18 +47,18 @@ struct WrittenReport {
   double script_s{0.0};            // time the plotting script took
 };
 
-// Writes `data` and runs the script into DIR.partial-PID, checks that
+// Writes `data` and runs the script into DIR.partial-XXXXXX, checks that
 // report.html and every PNG of data["figures"] exist and are not empty, and
-// renames it to `dir` (replacing an earlier report). On any failure the
-// partial directory is removed and `dir` is left as it was. Throws
-// InputError for the output directory, ToolError for python / matplotlib /
-// the script. `stop` (may be null) is polled while the script runs; a stop
-// kills it and throws Interrupted.
-class Interrupted : public std::runtime_error {
- public:
-  Interrupted() : std::runtime_error("interrupted") {}
-};
+// moves them into `dir`: the temporary directory is renamed to `dir` when
+// `dir` is absent, else the files move in one by one (report.html last),
+// each replacing the file of that name. On any failure before that the
+// temporary directory is removed and `dir` is left as it was. Throws
+// InputError for the output directory (io::CommandFiles' rules with
+// `force`), ToolError for python / matplotlib / the script. `stop` (may be
+// null) is polled while the script runs; a stop kills it and throws
+// gearshift::Stopped.
 WrittenReport write_report(const nlohmann::json& data, const std::string& dir,
-                           const std::string& python, const std::atomic<bool>* stop = nullptr);
+                           const std::string& python, bool force,
+                           const std::atomic<bool>* stop = nullptr);
 
 }  // namespace gearshift::report

@@ -770,4 +770,140 @@ TEST(CliInputs, DevZeroADirectoryAndAnOversizeFileAreRefusedUnread) {
   expect_one_line_error(large, huge.string() + ": cannot read file (larger than 1048576 bytes");
 }
 
+// ---------------------------------------------------------------------------
+// Outputs: never over an input, an existing file only with --force.
+
+TEST(CliOutputs, ExtractNeverWritesOverItsRecordingOrItsPatternEvenWithForce) {
+  const fs::path dir = scratch_dir();
+  const fs::path rec = dir / "rec.csv";
+  const fs::path pattern = dir / "pattern.toml";
+  fs::copy_file(source_dir() + "/data/recordings/c635-crossgate.csv", rec);
+  fs::copy_file(source_dir() + "/data/gearboxes/c635.toml", pattern);
+  const std::string rec_before = slurp(rec);
+  const std::string pattern_before = slurp(pattern);
+  const CliResult over_recording =
+      run_cli({"extract", rec.string(), "--pattern", "c635", "-o", rec.string(), "--force"});
+  expect_one_line_error(over_recording,
+                        "-o: '" + rec.string() + "' is an input of this command: choose another");
+  const CliResult over_pattern = run_cli({"extract", rec.string(), "--pattern", pattern.string(),
+                                          "-o", (dir / "." / "pattern.toml").string(), "--force"});
+  expect_one_line_error(over_pattern, "is an input of this command");
+  EXPECT_EQ(slurp(rec), rec_before);
+  EXPECT_EQ(slurp(pattern), pattern_before);
+  EXPECT_FALSE(fs::exists(rec.string() + ".partial"));
+}
+
+TEST(CliOutputs, AnExistingOutputIsReplacedOnlyWithForce) {
+  const fs::path dir = scratch_dir();
+  const fs::path rec = dir / "rec.csv";
+  std::ofstream(rec) << "mine\n";
+  const std::vector<std::string> args = {"record",   "--model", "c635",      "--maneuver",
+                                         "static:1", "-o",      rec.string()};
+  expect_one_line_error(run_cli(args), "-o: '" + rec.string() + "' exists: pass --force");
+  EXPECT_EQ(slurp(rec), "mine\n");
+  std::vector<std::string> forced = args;
+  forced.push_back("--force");
+  const CliResult replaced = run_cli(forced);
+  ASSERT_EQ(replaced.status, 0) << replaced.err;
+  EXPECT_EQ(slurp(rec).rfind("# gearbox: c635\n", 0), 0U);
+  // The same for the other commands' outputs, before any work.
+  const fs::path log = dir / "log.csv";
+  std::ofstream(log) << "mine\n";
+  expect_one_line_error(run_cli({"simulate", "--duration", "0.1", "--log", log.string()}),
+                        "--log: '" + log.string() + "' exists: pass --force");
+  expect_one_line_error(run_cli({"validate", "--profile", "c635", "--recording", rec.string(),
+                                 "--rendered", log.string()}),
+                        "--rendered: '" + log.string() + "' exists: pass --force");
+  expect_one_line_error(run_cli({"stability", "zwidth", "--csv", log.string()}),
+                        "--csv: '" + log.string() + "' exists: pass --force");
+  EXPECT_EQ(slurp(log), "mine\n");
+}
+
+TEST(CliOutputs, TheLogAndTheFaultDumpMustBeTwoFiles) {
+  const fs::path log = scratch_dir() / "run.csv";
+  expect_one_line_error(
+      run_cli(
+          {"simulate", "--duration", "0.1", "--log", log.string(), "--fault-dump", log.string()}),
+      "--fault-dump: '" + log.string() + "' is the same file as the output of --log");
+  EXPECT_FALSE(fs::exists(log));
+}
+
+// ---------------------------------------------------------------------------
+// Ctrl-C and SIGTERM stop the long off-line commands: exit 130, one line,
+// nothing written, the inputs as they were.
+
+// Four copies of a shipped recording one after the other (a replay of about
+// three minutes): long enough that no command finishes before the signal.
+fs::path long_recording(const fs::path& dir) {
+  gearshift::io::Recording once =
+      gearshift::io::read_recording(source_dir() + "/data/recordings/c635-static.csv");
+  gearshift::io::Recording four = once;
+  for (int copy = 1; copy < 4; ++copy) {
+    const double offset = four.time_s.back() + (once.time_s[1] - once.time_s[0]) - once.time_s[0];
+    for (std::size_t i = 0; i < once.size(); ++i) {
+      four.push_back(once.time_s[i] + offset, once.selection_m[i], once.engagement_m[i],
+                     once.force_selection_n[i], once.force_engagement_n[i]);
+    }
+  }
+  four.line_of_row.clear();
+  const fs::path path = dir / "long.csv";
+  gearshift::io::write_recording(path.string(), four);
+  return path;
+}
+
+struct StopCase {
+  const char* name;
+  std::vector<std::string> args;  // the output is appended
+  const char* stage;              // on stderr (--progress) once the work runs
+  int signal_number;
+};
+
+TEST(CliStop, ExtractValidateAndRecordStopPromptlyAt130AndWriteNothing) {
+  const fs::path dir = scratch_dir();
+  const fs::path rec = long_recording(dir);
+  const std::string rec_before = slurp(rec);
+  const std::string shipped = source_dir() + "/data/recordings/c635-";
+  const std::vector<StopCase> cases = {
+      {"extract",
+       {"extract", shipped + "static.csv", shipped + "dynamic.csv", shipped + "crossgate.csv",
+        rec.string(), "--pattern", "c635", "--progress", "-o"},
+       "reading",
+       SIGINT},
+      {"validate",
+       {"validate", "--profile", "c635", "--recording", rec.string(), "--progress", "--rendered"},
+       "replaying",
+       SIGINT},
+      {"record",
+       {"record", "--model", "c635", "--maneuver", "dynamic:all", "--repetitions", "100",
+        "--progress", "-o"},
+       "recording",
+       SIGINT},
+      {"record",
+       {"record", "--model", "c514", "--maneuver", "static:all", "--repetitions", "100",
+        "--progress", "-o"},
+       "recording",
+       SIGTERM},
+  };
+  for (const StopCase& c : cases) {
+    const fs::path out = dir / (std::string(c.name) + std::to_string(c.signal_number) + ".out");
+    std::vector<std::string> args = c.args;
+    args.push_back(out.string());
+    gearshift::testing_support::CliOptions options;
+    options.wait_for_stderr = c.stage;
+    options.signal_after_s = 0.0;
+    options.signal_number = c.signal_number;
+    options.timeout_s = 60.0;  // the old code ran on for minutes
+    const CliResult r = run_cli_with(args, options);
+    EXPECT_FALSE(r.timed_out) << c.name;
+    EXPECT_EQ(r.status, 130) << c.name << ": " << r.err;
+    const std::string signal = c.signal_number == SIGINT ? "SIGINT" : "SIGTERM";
+    EXPECT_NE(r.err.find("\ngearshift: stopped by " + signal + ": nothing written\n"),
+              std::string::npos)
+        << c.name << ": " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << c.name;
+    EXPECT_FALSE(fs::exists(out.string() + ".partial")) << c.name;
+  }
+  EXPECT_EQ(slurp(rec), rec_before);
+}
+
 }  // namespace

@@ -1,9 +1,11 @@
 // `gearshift report` end to end (docs/report.md): the binary writes
-// report.html and a non-empty PNG per figure, replaces only an earlier
-// report, and fails with one line and nothing written on a bad log (exit 2)
-// or a missing python / matplotlib (exit 1).
+// report.html and a non-empty PNG per figure, writes into a directory that
+// holds anything only with --force and then replaces only its own files, and
+// fails with one line and nothing written on a bad log (exit 2), a missing
+// python / matplotlib (exit 1) or Ctrl-C (exit 130).
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -61,13 +63,18 @@ fs::path simulated_log(const fs::path& dir) {
   return log;
 }
 
-// Nothing of the report may exist: neither the directory nor a partial one.
-void expect_nothing_written(const fs::path& report) {
-  EXPECT_FALSE(fs::exists(report));
+// No temporary directory of the report is left beside it.
+void expect_no_partial_beside(const fs::path& report) {
   for (const fs::directory_entry& entry : fs::directory_iterator(report.parent_path())) {
     const std::string name = entry.path().filename().string();
     EXPECT_EQ(name.find(report.filename().string() + ".partial"), std::string::npos) << name;
   }
+}
+
+// Nothing of the report may exist: neither the directory nor a partial one.
+void expect_nothing_written(const fs::path& report) {
+  EXPECT_FALSE(fs::exists(report));
+  expect_no_partial_beside(report);
 }
 
 // The small stability grid of these tests (the default is for the demo).
@@ -119,32 +126,79 @@ TEST(ReportCli, WritesAnHtmlPageWithEveryFigureEmbeddedAndAPngOfEach) {
   EXPECT_NE(html.find("id=\"stability-comparison\""), std::string::npos);
   EXPECT_NE(html.find("id=\"rms-difference\""), std::string::npos);
   EXPECT_NE(html.find("data-gear=\"1\""), std::string::npos);
-  expect_nothing_written(dir / "report.partial");  // the partial directory is gone
+  expect_no_partial_beside(report);  // the partial directory is gone
 }
 
-TEST(ReportCli, ReplacesAnEarlierReportButNoOtherDirectory) {
+// A directory that holds anything is written only with --force, and then
+// only the report's own files in it are replaced: nothing else there (a
+// subfolder included) is removed or changed.
+TEST(ReportCli, ADirectoryThatHoldsAnythingNeedsForceAndKeepsEverythingButTheReportsFiles) {
   const fs::path dir = test_dir();
   const fs::path log = simulated_log(dir);
-  const fs::path other = dir / "papers";
-  fs::create_directories(other);
-  std::ofstream(other / "draft.tex") << "keep me";
-  const CliRun refused = run_cli({"report", log.string(), "--no-stability", "-o", other.string()});
+  const fs::path papers = dir / "papers";
+  fs::create_directories(papers / "figures");
+  std::ofstream(papers / "draft.tex") << "keep me";
+  std::ofstream(papers / "figures" / "plot.pdf") << "keep me too";
+  std::ofstream(papers / "report.html") << "an earlier page";
+  const std::vector<std::string> args = {"report",         log.string(), "--profile",    "c635",
+                                         "--no-stability", "-o",         papers.string()};
+  const CliRun refused = run_cli(args);
   EXPECT_EQ(refused.status, 2);
   EXPECT_EQ(count_lines(refused.err), 1U) << refused.err;
-  EXPECT_NE(refused.err.find("-o"), std::string::npos) << refused.err;
-  EXPECT_NE(refused.err.find("not a gearshift report"), std::string::npos) << refused.err;
-  EXPECT_EQ(read_file(other / "draft.tex"), "keep me");
+  EXPECT_NE(refused.err.find("-o: '" + papers.string() + "' exists and is not empty: pass --force"),
+            std::string::npos)
+      << refused.err;
+  EXPECT_EQ(read_file(papers / "report.html"), "an earlier page");
 
-  const fs::path earlier = dir / "report";
-  fs::create_directories(earlier);
-  std::ofstream(earlier / "report-data.json") << "{}";
-  std::ofstream(earlier / "stale.png") << "old";
-  const CliRun replaced = run_cli(
-      {"report", log.string(), "--profile", "c635", "--no-stability", "-o", earlier.string()});
-  ASSERT_EQ(replaced.status, 0) << replaced.err;
-  EXPECT_FALSE(fs::exists(earlier / "stale.png"));
-  EXPECT_TRUE(fs::exists(earlier / "report.html"));
-  EXPECT_TRUE(fs::exists(earlier / "force-gear-1.png"));
+  std::vector<std::string> forced = args;
+  forced.push_back("--force");
+  const CliRun written = run_cli(forced);
+  ASSERT_EQ(written.status, 0) << written.err;
+  EXPECT_EQ(read_file(papers / "draft.tex"), "keep me");
+  EXPECT_EQ(read_file(papers / "figures" / "plot.pdf"), "keep me too");
+  EXPECT_NE(read_file(papers / "report.html").find("<html"), std::string::npos);
+  EXPECT_TRUE(fs::exists(papers / "force-gear-1.png"));
+  expect_no_partial_beside(papers);
+}
+
+// The log lies in the report's directory under a name the report writes:
+// refused even with --force, the log unchanged.
+TEST(ReportCli, AnInputNamedLikeOneOfTheReportsFilesInItsDirectoryIsRefusedEvenWithForce) {
+  const fs::path dir = test_dir();
+  const fs::path log = simulated_log(dir);
+  const fs::path report = dir / "report";
+  fs::create_directories(report);
+  fs::copy_file(log, report / "report-data.json");
+  const std::string before = read_file(report / "report-data.json");
+  const CliRun run = run_cli({"report", (report / "report-data.json").string(), "--no-stability",
+                              "-o", report.string(), "--force"});
+  EXPECT_EQ(run.status, 2);
+  EXPECT_NE(run.err.find("is an input of this command"), std::string::npos) << run.err;
+  EXPECT_EQ(read_file(report / "report-data.json"), before);
+}
+
+// Ctrl-C while the report is made (its stability experiments) leaves the
+// earlier report as it was and no partial directory.
+TEST(ReportCli, SigintLeavesTheEarlierReportAndNoPartialDirectory) {
+  const fs::path dir = test_dir();
+  const fs::path log = simulated_log(dir);
+  const fs::path report = dir / "report";
+  fs::create_directories(report);
+  std::ofstream(report / "report.html") << "the earlier report";
+  gearshift::testing_support::CliOptions options;
+  options.signal_after_s = 1.0;  // the default experiments take about 10 s
+  options.signal_number = SIGINT;
+  options.timeout_s = 120.0;
+  const CliRun run = gearshift::testing_support::run_process(
+      GEARSHIFT_CLI_PATH, {"report", log.string(), "-o", report.string(), "--force"},
+      fs::path(::testing::TempDir()) / ("gearshift_report_cli_io_" + std::to_string(::getpid())),
+      options);
+  EXPECT_EQ(run.status, 130) << run.err;
+  EXPECT_NE(run.err.find("gearshift: stopped by SIGINT: nothing written"), std::string::npos)
+      << run.err;
+  EXPECT_EQ(read_file(report / "report.html"), "the earlier report");
+  EXPECT_EQ(std::distance(fs::directory_iterator(report), fs::directory_iterator()), 1);
+  expect_no_partial_beside(report);
 }
 
 TEST(ReportCli, ABadLogExitsTwoWithOneLineNamingTheFileAndLineAndWritesNothing) {
