@@ -19,7 +19,6 @@
 
 #include "commands.hpp"
 #include "core/input_error.hpp"
-#include "core/stopped.hpp"
 #include "extract/extraction.hpp"
 #include "extract/segmentation.hpp"
 #include "gearbox/gearbox_profile.hpp"
@@ -193,8 +192,7 @@ void add_extract_command(CLI::App& parent, Action& action) {
       for (std::size_t i = 0; i < args->recordings.size(); ++i) {
         bar.update(0.05 * static_cast<double>(i) / static_cast<double>(args->recordings.size()),
                    "reading " + args->recordings[i]);
-        recordings.push_back(io::read_recording(args->recordings[i]));
-        throw_if_stopped(&g_stop_requested);
+        recordings.push_back(io::read_recording(args->recordings[i], &g_stop_requested));
       }
       extract::ExtractionOptions options;
       options.allow_missing_gears = args->allow_missing;

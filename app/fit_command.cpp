@@ -101,7 +101,7 @@ int run_fit(const FitArgs& args) {
   if (args.shape != "linear" && args.shape != "cubic") {
     throw InputError("--shape", fmt::format("expected linear or cubic, got '{}'", args.shape));
   }
-  const io::CsvTable table = io::read_numeric_csv(args.file);
+  const io::CsvTable table = io::read_numeric_csv(args.file, &g_stop_requested);
   const std::vector<double>& x = table.column(args.x_column, "--x");
   const std::vector<double>& y = table.column(args.y_column, "--y");
   if (x.size() < 2) {

@@ -94,7 +94,7 @@ int run_report(const ReportArgs& args) {
   files.output_directory(options.output_dir, "-o", report::report_file_patterns());
   files.check(args.force);
   check_stability_options(options.stability);
-  const report::ReportInputs inputs = report::load_report_inputs(options);
+  const report::ReportInputs inputs = report::load_report_inputs(options, &g_stop_requested);
   const std::string python = report::python_interpreter();
   report::check_python(python);
   const nlohmann::json data = report::build_report_data(inputs, options, &g_stop_requested);

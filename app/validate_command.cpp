@@ -173,7 +173,7 @@ void add_validate_command(CLI::App& parent, Action& action) {
       ProgressBar bar(args->progress);
       bar.update(0.0, "reading " + args->recording);
       const gearbox::GearboxProfile profile = io::load_gearbox_profile(args->profile, "--profile");
-      const io::Recording recording = io::read_recording(args->recording);
+      const io::Recording recording = io::read_recording(args->recording, &g_stop_requested);
       const session::Validation v = session::validate_profile(
           profile, recording, args->options,
           [&bar](double fraction, std::string_view stage) { bar.update(fraction, stage); },

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
 #include "core/text.hpp"
 #include "io/input_file.hpp"
 
@@ -49,7 +50,10 @@ const std::vector<double>& CsvTable::column(std::string_view name,
                                        fmt::join(header, ", ")));
 }
 
-CsvTable parse_numeric_csv(std::string_view text, const std::string& origin) {
+CsvTable parse_numeric_csv(std::string_view text, const std::string& origin,
+                           const std::atomic<bool>* stop) {
+  // A 128 MiB file holds some 3 million lines: polled every few milliseconds.
+  constexpr std::size_t kLinesPerStopPoll = 4096;
   CsvTable table;
   table.origin = origin;
   std::size_t line_number = 0;
@@ -61,6 +65,9 @@ CsvTable parse_numeric_csv(std::string_view text, const std::string& origin) {
     const std::string_view raw = text.substr(pos, terminated ? end - pos : std::string_view::npos);
     pos = terminated ? end + 1 : text.size();
     ++line_number;
+    if (line_number % kLinesPerStopPoll == 0) {
+      throw_if_stopped(stop);
+    }
     const std::string where = fmt::format("{}:{}", origin, line_number);
     const std::string_view line = trim(raw);
     if (!have_header) {
@@ -138,8 +145,9 @@ std::string read_text_file(const std::string& path, std::uintmax_t max_bytes,
   return text;
 }
 
-CsvTable read_numeric_csv(const std::string& path) {
-  return parse_numeric_csv(read_text_file(path, kMaxRecordingBytes, "numeric CSV file"), path);
+CsvTable read_numeric_csv(const std::string& path, const std::atomic<bool>* stop) {
+  return parse_numeric_csv(read_text_file(path, kMaxRecordingBytes, "numeric CSV file"), path,
+                           stop);
 }
 
 void write_file_atomically(const std::string& path, std::string_view text) {

@@ -5,6 +5,7 @@
 //   "rec.csv:17: column force_engagement_n: expected a finite number, got 'nan'"
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -31,16 +32,18 @@ struct CsvTable {
 
 // Parses `text` (the contents of `origin`). Blank lines after the header are
 // skipped; a row with a missing or extra field, an empty field or a value
-// that is not a finite number is an error with its line.
-CsvTable parse_numeric_csv(std::string_view text, const std::string& origin);
+// that is not a finite number is an error with its line. `stop` (may be null)
+// is polled every few thousand lines; a stop throws gearshift::Stopped.
+CsvTable parse_numeric_csv(std::string_view text, const std::string& origin,
+                           const std::atomic<bool>* stop = nullptr);
 // The whole file through io::read_input_file (a regular file of at most
 // `max_bytes`, `kind` naming it in the size error); throws InputError(path,
 // ...) if it cannot be read or is empty.
 std::string read_text_file(const std::string& path, std::uintmax_t max_bytes,
                            std::string_view kind);
 // Reads (at most kMaxRecordingBytes) and parses a file; a file that cannot be
-// read or is empty is an error.
-CsvTable read_numeric_csv(const std::string& path);
+// read or is empty is an error. `stop` as in parse_numeric_csv.
+CsvTable read_numeric_csv(const std::string& path, const std::atomic<bool>* stop = nullptr);
 
 // Writes `text` to `path` through <path>.partial and a rename, so a file that
 // exists is complete. Throws InputError(path, ...) if it cannot.

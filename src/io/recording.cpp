@@ -58,8 +58,9 @@ void Recording::check() const {
   }
 }
 
-Recording parse_recording(std::string_view text, const std::string& origin) {
-  CsvTable table = parse_numeric_csv(text, origin);
+Recording parse_recording(std::string_view text, const std::string& origin,
+                          const std::atomic<bool>* stop) {
+  CsvTable table = parse_numeric_csv(text, origin, stop);
   const std::string header_where = fmt::format("{}:{}", origin, table.header_line);
   bool header_ok = table.header.size() == kRecordingColumns.size();
   for (std::size_t c = 0; header_ok && c < kRecordingColumns.size(); ++c) {
@@ -91,8 +92,8 @@ Recording parse_recording(std::string_view text, const std::string& origin) {
   return recording;
 }
 
-Recording read_recording(const std::string& path) {
-  return parse_recording(read_text_file(path, kMaxRecordingBytes, "recording"), path);
+Recording read_recording(const std::string& path, const std::atomic<bool>* stop) {
+  return parse_recording(read_text_file(path, kMaxRecordingBytes, "recording"), path, stop);
 }
 
 std::string format_recording(const Recording& recording) {

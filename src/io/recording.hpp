@@ -13,6 +13,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -52,9 +53,11 @@ struct Recording {
 
 // Throws InputError "<file>:<line>: ..." for a wrong header, a missing or
 // non-numeric field, a non-finite value, time not strictly increasing, a
-// truncated row, or fewer than two samples.
-Recording parse_recording(std::string_view text, const std::string& origin);
-Recording read_recording(const std::string& path);
+// truncated row, or fewer than two samples. `stop` (may be null) is polled
+// while the text is parsed; a stop throws gearshift::Stopped.
+Recording parse_recording(std::string_view text, const std::string& origin,
+                          const std::atomic<bool>* stop = nullptr);
+Recording read_recording(const std::string& path, const std::atomic<bool>* stop = nullptr);
 
 std::string format_recording(const Recording& recording);
 // Written through <path>.partial and a rename: a file that exists is complete.

@@ -326,11 +326,11 @@ double median_rate_hz(const std::vector<double>& time_s) {
   return *middle > 0.0 ? 1.0 / *middle : 0.0;
 }
 
-ReportInputs load_report_inputs(const ReportOptions& options) {
+ReportInputs load_report_inputs(const ReportOptions& options, const std::atomic<bool>* stop) {
   ReportInputs inputs;
-  inputs.log = read_telemetry_log(options.log_path);
+  inputs.log = read_telemetry_log(options.log_path, stop);
   if (!options.recording_path.empty()) {
-    inputs.recording = io::read_recording(options.recording_path);
+    inputs.recording = io::read_recording(options.recording_path, stop);
   }
   if (!options.profile.empty()) {
     inputs.profile = io::load_gearbox_profile(options.profile, "--profile");

@@ -88,7 +88,10 @@ struct ReportInputs {
 // Reads the log, the recording and the profile (InputError naming the file
 // and line, or the option). Without --profile, a `gearbox:` metadata line of
 // the log or the recording names it; one that does not load becomes a note.
-ReportInputs load_report_inputs(const ReportOptions& options);
+// `stop` (may be null) is polled while the files are parsed; a stop throws
+// gearshift::Stopped.
+ReportInputs load_report_inputs(const ReportOptions& options,
+                                const std::atomic<bool>* stop = nullptr);
 
 // The log's control rate from its median sample interval, Hz.
 double median_rate_hz(const std::vector<double>& time_s);

@@ -79,9 +79,10 @@ std::optional<std::string> TelemetryLog::meta(std::string_view key) const {
   return std::nullopt;
 }
 
-TelemetryLog parse_telemetry_log(std::string_view text, const std::string& origin) {
+TelemetryLog parse_telemetry_log(std::string_view text, const std::string& origin,
+                                 const std::atomic<bool>* stop) {
   check_header(text, origin);
-  io::CsvTable table = io::parse_numeric_csv(text, origin);
+  io::CsvTable table = io::parse_numeric_csv(text, origin, stop);
   if (table.rows() < 2) {
     throw InputError(origin,
                      fmt::format("expected at least two rows of telemetry, got {}", table.rows()));
@@ -141,9 +142,9 @@ TelemetryLog parse_telemetry_log(std::string_view text, const std::string& origi
   return log;
 }
 
-TelemetryLog read_telemetry_log(const std::string& path) {
+TelemetryLog read_telemetry_log(const std::string& path, const std::atomic<bool>* stop) {
   return parse_telemetry_log(io::read_text_file(path, io::kMaxTelemetryLogBytes, "telemetry log"),
-                             path);
+                             path, stop);
 }
 
 io::Recording to_recording(const TelemetryLog& log) {

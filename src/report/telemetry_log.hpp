@@ -5,6 +5,7 @@
 // shift-quality metrics) apply to it unchanged. Off-line (allocates).
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -42,8 +43,11 @@ struct TelemetryLog {
 // telemetry header (naming the first column that differs), a missing or
 // non-numeric field, a fault that is not a FaultCause number, flags that are
 // not an 8-bit integer, time not strictly increasing, or fewer than two rows.
-TelemetryLog parse_telemetry_log(std::string_view text, const std::string& origin);
-TelemetryLog read_telemetry_log(const std::string& path);
+// `stop` (may be null) is polled while the text is parsed; a stop throws
+// gearshift::Stopped.
+TelemetryLog parse_telemetry_log(std::string_view text, const std::string& origin,
+                                 const std::atomic<bool>* stop = nullptr);
+TelemetryLog read_telemetry_log(const std::string& path, const std::atomic<bool>* stop = nullptr);
 
 // The log as a recording: time, measured knob position and the load cell's
 // force (the operator's on the knob), metadata copied, lines kept.

@@ -1,5 +1,6 @@
 #include "io/recording.hpp"
 
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
 #include "io/csv_table.hpp"
 
 namespace gearshift::io {
@@ -160,6 +162,19 @@ TEST(CsvTable, UnknownColumnListsTheColumnsThereAre) {
 
 TEST(CsvTable, DuplicateColumnNamesAreAnError) {
   EXPECT_THROW((void)parse_numeric_csv("a,a\n1,2\n", "t.csv"), InputError);
+}
+
+// A long file is not parsed to its end after a stop (Ctrl-C): Stopped.
+TEST(CsvTable, AStopRequestedWhileParsingALongFileThrowsStopped) {
+  std::string text = std::string(kHeader);
+  for (int i = 0; i < 10000; ++i) {
+    text += std::to_string(i) + ",0,0,0,0\n";
+  }
+  std::atomic<bool> stop{true};
+  EXPECT_THROW((void)parse_numeric_csv(text, "long.csv", &stop), Stopped);
+  EXPECT_THROW((void)parse_recording(text, "long.csv", &stop), Stopped);
+  stop = false;
+  EXPECT_EQ(parse_recording(text, "long.csv", &stop).size(), 10000U);
 }
 
 }  // namespace
