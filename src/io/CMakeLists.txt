@@ -30,6 +30,7 @@ add_library(gearshift_io STATIC
   fault_dump.cpp
   input_file.cpp
   command_files.cpp
+  partial_file.cpp
   ${GEARSHIFT_EMBEDDED_PRESETS_CPP})
 target_link_libraries(gearshift_io PUBLIC
   gearshift_sim gearshift_control gearshift_gearbox gearshift_physics tomlplusplus::tomlplusplus fmt::fmt Threads::Threads)

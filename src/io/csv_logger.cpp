@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/input_error.hpp"
+#include "io/partial_file.hpp"
 
 namespace gearshift::io {
 namespace {
@@ -85,7 +86,7 @@ CsvTelemetryLogger::CsvTelemetryLogger(
   row_.reserve(kRowReserveBytes);
 
   errno = 0;
-  file_ = std::fopen(partial_path_.c_str(), "wb");
+  file_ = create_partial_file(partial_path_);
   if (file_ == nullptr) {
     throw InputError("--log", "cannot create '" + partial_path_ + "': " + error_text(errno));
   }

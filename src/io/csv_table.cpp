@@ -10,6 +10,7 @@
 #include "core/stopped.hpp"
 #include "core/text.hpp"
 #include "io/input_file.hpp"
+#include "io/partial_file.hpp"
 
 namespace gearshift::io {
 namespace {
@@ -152,7 +153,7 @@ CsvTable read_numeric_csv(const std::string& path, const std::atomic<bool>* stop
 
 void write_file_atomically(const std::string& path, std::string_view text) {
   const std::string partial = path + ".partial";
-  std::FILE* file = std::fopen(partial.c_str(), "wb");
+  std::FILE* file = create_partial_file(partial);
   if (file == nullptr) {
     throw InputError(path, "cannot open the file for writing");
   }

@@ -8,4 +8,5 @@ gearshift_test(gearshift_io_tests
     gearbox_writer_test.cpp
     input_file_test.cpp
     command_files_test.cpp
+    partial_file_test.cpp
   LIBS gearshift_io)

@@ -4,6 +4,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "core/input_error.hpp"
@@ -564,21 +566,35 @@ TEST_F(CsvTelemetryLoggerTest, DirectoryOrEmptyPathThrowsInputError) {
   }
 }
 
-// /dev/full accepts open() and fails every write with ENOSPC: a disk that
-// fills up during the run.
+// A disk that fills up during the run: the process's file size limit
+// (RLIMIT_FSIZE, 64 KiB here) fails every write past it with EFBIG, as a
+// full disk fails them with ENOSPC. (The partial file is created new, so a
+// link to /dev/full at its name would be replaced, not written through.)
 TEST_F(CsvTelemetryLoggerTest, WriteFailureReturnsFalseAndPublishesNothing) {
-  if (!fs::is_character_file("/dev/full")) {
-    GTEST_SKIP() << "needs /dev/full";
-  }
+  struct rlimit before {};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &before), 0);
+  const auto previous_handler = std::signal(SIGXFSZ, SIG_IGN);  // EFBIG instead of the signal
+  struct rlimit small = before;
+  small.rlim_cur = 64 * 1024;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
   const std::string path = log_path("run.csv");
-  fs::create_symlink("/dev/full", path + ".partial");
-  CsvTelemetryLogger logger(path, *ring_);
-  // Several times the stream buffer, so writes fail while the logger runs.
+  bool stopped = true;
+  bool stopped_again = true;
+  std::uint64_t written = 0;
+  // Several times the limit and the stream buffer, so writes fail while the logger runs.
   constexpr std::uint64_t kSamples = 10000;
-  produce(*ring_, kSamples);
-  EXPECT_FALSE(logger.stop());
-  EXPECT_LT(logger.samples_written(), kSamples) << "rows that failed to write were counted";
-  EXPECT_FALSE(logger.stop()) << "a second stop() must report the same failure";
+  {
+    CsvTelemetryLogger logger(path, *ring_);
+    produce(*ring_, kSamples);
+    stopped = logger.stop();
+    written = logger.samples_written();
+    stopped_again = logger.stop();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &before);
+  std::signal(SIGXFSZ, previous_handler);
+  EXPECT_FALSE(stopped);
+  EXPECT_LT(written, kSamples) << "rows that failed to write were counted";
+  EXPECT_FALSE(stopped_again) << "a second stop() must report the same failure";
   EXPECT_FALSE(fs::exists(path));
   EXPECT_FALSE(fs::exists(fs::symlink_status(path + ".partial")));
 }
