@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "control/stop_signal.hpp"
 #include "core/input_error.hpp"
+#include "core/stopped.hpp"
 
 namespace gearshift::app {
 
@@ -60,6 +61,11 @@ int run(int argc, char** argv) {
   control::install_stop_signal_handlers(g_stop_requested);
   try {
     return action();
+  } catch (const gearshift::Stopped&) {
+    // The command threw before writing (or removed what it had begun).
+    std::fprintf(stderr, "gearshift: stopped by %s: nothing written\n",
+                 control::stop_signal_name(control::stop_signal_number()));
+    return kExitInterrupted;
   } catch (const gearshift::InputError& e) {
     std::fprintf(stderr, "gearshift: error: %s\n", first_line(e.what()).c_str());
     return kExitBadInput;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -20,6 +19,7 @@
 #include "control/stop_signal.hpp"
 #include "control/timing_stats.hpp"
 #include "core/input_error.hpp"
+#include "io/command_files.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "serve/dashboard_server.hpp"
@@ -44,6 +44,7 @@ struct ServeArgs {
   bool no_realtime{false};
   std::string summary_json;                   // empty: none
   std::string fault_dump{kDefaultFaultDump};  // "none": no dumps
+  bool force{false};
 };
 
 // The stop that ended the run: which signal, and how long after it the
@@ -62,17 +63,6 @@ StopFigures stop_figures(const session::LiveSession& live) {
     figures.signal_to_zero_torque_s = static_cast<double>(zero_ns - signal_ns) * 1e-9;
   }
   return figures;
-}
-
-const char* signal_name(int number) {
-  switch (number) {
-    case SIGINT:
-      return "SIGINT";
-    case SIGTERM:
-      return "SIGTERM";
-    default:
-      return "signal";
-  }
 }
 
 // The run's figures for scripts (scripts/bench-dashboard.sh), written whole
@@ -98,8 +88,9 @@ void write_summary_json(const std::string& path, session::LiveSession& live,
       {"fault", last.fault != nullptr ? last.fault : "none"},
       {"fault_dumps", dumps},
       {"stop",
-       {{"signal", stop.signal_number != 0 ? nlohmann::json(signal_name(stop.signal_number))
-                                           : nlohmann::json(nullptr)},
+       {{"signal", stop.signal_number != 0
+                       ? nlohmann::json(control::stop_signal_name(stop.signal_number))
+                       : nlohmann::json(nullptr)},
         {"signal_to_zero_torque_s", stop.signal_number != 0
                                         ? nlohmann::json(stop.signal_to_zero_torque_s)
                                         : nlohmann::json(nullptr)}}},
@@ -173,6 +164,14 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   if (args.options.max_consecutive_overruns < 0) {
     throw InputError("--overrun-limit", "expected 0 (never) or a positive number of overruns");
   }
+  io::CommandFiles files;
+  files.named_input(args.options.device);
+  files.named_input(args.options.gearbox);
+  files.output_file(args.summary_json, "--summary-json");
+  // The first fault's dump; later ones are numbered and never replace a
+  // file that exists unless --force (LiveOptions::replace_fault_dumps).
+  files.output_file(args.fault_dump == "none" ? std::string() : args.fault_dump, "--fault-dump");
+  files.check(args.force);
   if (!args.summary_json.empty()) {
     check_writable(args.summary_json);
   }
@@ -184,6 +183,7 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   // motors within a cycle, whatever the other threads are doing.
   args.options.stop_signal = &g_stop_requested;
   args.options.fault_dump_path = args.fault_dump == "none" ? std::string() : args.fault_dump;
+  args.options.replace_fault_dumps = args.force;
   args.options.fault_dump_origin = "serve";
 
   session::LiveSession live(args.options);
@@ -254,7 +254,7 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   std::string stop_text;
   if (stop.signal_number != 0) {
     stop_text = fmt::format(", zero torque {:.3f} ms after {}", stop.signal_to_zero_torque_s * 1e3,
-                            signal_name(stop.signal_number));
+                            control::stop_signal_name(stop.signal_number));
   }
   std::printf(
       "serve: stopped after %llu ticks (%.1f s)%s, wake-up latency p99 %.0f us max %.0f us, "
@@ -349,6 +349,7 @@ void add_serve_command(CLI::App& parent, Action& action) {
                   "Where the last 512 cycles go when a fault latches (later faults: FILE-2.csv, "
                   "FILE-3.csv, ...); 'none' for none")
       ->default_str(kDefaultFaultDump);
+  add_force_flag(cmd, args->force);
 
   cmd->callback([cmd, args, &action]() {
     const bool duration_given = cmd->count("--duration") > 0;

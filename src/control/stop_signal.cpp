@@ -47,4 +47,15 @@ std::int64_t stop_signal_time_ns() noexcept {
 
 int stop_signal_number() noexcept { return g_signal_number.load(std::memory_order_relaxed); }
 
+const char* stop_signal_name(int signal_number) noexcept {
+  switch (signal_number) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    default:
+      return "a signal";
+  }
+}
+
 }  // namespace gearshift::control

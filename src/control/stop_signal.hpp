@@ -20,5 +20,7 @@ void install_stop_signal_handlers(std::atomic<bool>& flag) noexcept;
 // to the zero torque it caused can be measured (docs/safety.md).
 std::int64_t stop_signal_time_ns() noexcept;
 int stop_signal_number() noexcept;
+// "SIGINT", "SIGTERM" ("a signal" for any other number).
+const char* stop_signal_name(int signal_number) noexcept;
 
 }  // namespace gearshift::control

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/input_error.hpp"
+#include "io/partial_file.hpp"
 
 namespace gearshift::io {
 namespace {
@@ -85,7 +86,7 @@ CsvTelemetryLogger::CsvTelemetryLogger(
   row_.reserve(kRowReserveBytes);
 
   errno = 0;
-  file_ = std::fopen(partial_path_.c_str(), "wb");
+  file_ = create_partial_file(partial_path_);
   if (file_ == nullptr) {
     throw InputError("--log", "cannot create '" + partial_path_ + "': " + error_text(errno));
   }
@@ -186,6 +187,13 @@ void CsvTelemetryLogger::run() {
   }
 }
 
+void CsvTelemetryLogger::discard() {
+  if (!stopped_) {
+    discarding_ = true;
+    stop();
+  }
+}
+
 bool CsvTelemetryLogger::stop() {
   if (stopped_) {
     return stop_succeeded_;
@@ -196,7 +204,7 @@ bool CsvTelemetryLogger::stop() {
     thread_.join();
   }
 
-  bool ok = !io_error_;
+  bool ok = !io_error_ && !discarding_;
   if (std::fflush(file_) != 0 || std::ferror(file_) != 0) {
     ok = false;
   }

@@ -36,7 +36,6 @@ using physics::SelectionParams;
 using physics::SynchronizerParams;
 
 constexpr std::int64_t kFormatVersion = 1;
-constexpr std::uintmax_t kMaxModelBytes = 1u << 20;
 
 // The plausible range of every numeric key of a lumped gearbox model at the
 // knob (docs/recorder.md lists them with these reasons; assumptions unless a
@@ -409,7 +408,7 @@ GearboxModelParams load_gearbox_model(const std::string& name_or_path, const std
     throw InputError(option, "expected a model name (e.g. c635) or a path to a .toml file");
   }
   try {
-    return load_named(name_or_path, embedded_gearbox_models(), kMaxModelBytes, "gearbox model",
+    return load_named(name_or_path, embedded_gearbox_models(), kMaxTomlFileBytes, "gearbox model",
                       "gearbox model", parse_gearbox_model);
   } catch (const InputError& error) {
     if (!error.where().empty()) {

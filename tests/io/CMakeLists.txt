@@ -7,4 +7,7 @@ gearshift_test(gearshift_io_tests
     recording_test.cpp
     gearbox_writer_test.cpp
     value_ranges_test.cpp
+    input_file_test.cpp
+    command_files_test.cpp
+    partial_file_test.cpp
   LIBS gearshift_io)

@@ -3,8 +3,13 @@
 // The command prints one line `serve: http://HOST:PORT/?token=... (Ctrl-C
 // stops)` once it listens (docs/dashboard.md); startServe() waits for it and
 // returns the address. stop() sends SIGINT, as Ctrl-C would, and fails when
-// the process does not exit by itself within 10 s (it is killed then).
+// the process does not exit by itself within 10 s (it is killed then). The
+// fault dumps of the faults the tests inject go to a folder of their own,
+// removed at the stop (`dumpDir` while it runs).
 import { spawn } from 'node:child_process';
+import { mkdtempSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
 
 const START_TIMEOUT_MS = 20000;
 const STOP_TIMEOUT_MS = 10000;
@@ -16,8 +21,9 @@ export function cliPath() {
 }
 
 export async function startServe({ token, gearbox = 'c635', extraArgs = [] } = {}) {
+  const dumpDir = mkdtempSync(join(tmpdir(), 'gearshift-browser-'));
   const args = ['serve', '--port', '0', '--token', token, '--test-hooks', '--no-realtime',
-    '--overrun-limit', '0', '--stall-limit', '0',
+    '--overrun-limit', '0', '--stall-limit', '0', '--fault-dump', join(dumpDir, 'fault.csv'),
     '--gearbox', gearbox, ...extraArgs];
   const child = spawn(cliPath(), args, { stdio: ['ignore', 'pipe', 'pipe'] });
   let stdout = '';
@@ -49,6 +55,7 @@ export async function startServe({ token, gearbox = 'c635', extraArgs = [] } = {
     });
     exited.then(({ code, signal }) => {
       clearTimeout(timer);
+      rmSync(dumpDir, { recursive: true, force: true });
       reject(new Error(`gearshift serve exited before listening (code ${code}, signal ${signal})` +
         `\nstdout: ${stdout}\nstderr: ${stderr}`));
     });
@@ -61,26 +68,35 @@ export async function startServe({ token, gearbox = 'c635', extraArgs = [] } = {
     printedToken: url.searchParams.get('token'),
     pageUrl: (withToken = true) => (withToken ? `${origin}/?token=${encodeURIComponent(token)}` : `${origin}/`),
     output: () => ({ stdout, stderr }),
+    dumpDir,
     async stop() {
-      if (child.exitCode !== null || child.signalCode !== null) {
-        throw new Error(`gearshift serve had already exited (code ${child.exitCode}, ` +
-          `signal ${child.signalCode})\nstderr: ${stderr}`);
+      try {
+        return await stopChild();
+      } finally {
+        rmSync(dumpDir, { recursive: true, force: true });
       }
-      child.kill('SIGINT');
-      let timer;
-      const timedOut = new Promise((resolve) => {
-        timer = setTimeout(() => resolve(null), STOP_TIMEOUT_MS);
-      });
-      const result = await Promise.race([exited, timedOut]);
-      clearTimeout(timer);
-      if (result === null) {
-        child.kill('SIGKILL');
-        await exited;
-        throw new Error(`gearshift serve did not exit within ${STOP_TIMEOUT_MS} ms of SIGINT`);
-      }
-      return { ...result, stdout, stderr };
     },
   };
+
+  async function stopChild() {
+    if (child.exitCode !== null || child.signalCode !== null) {
+      throw new Error(`gearshift serve had already exited (code ${child.exitCode}, ` +
+        `signal ${child.signalCode})\nstderr: ${stderr}`);
+    }
+    child.kill('SIGINT');
+    let timer;
+    const timedOut = new Promise((resolve) => {
+      timer = setTimeout(() => resolve(null), STOP_TIMEOUT_MS);
+    });
+    const result = await Promise.race([exited, timedOut]);
+    clearTimeout(timer);
+    if (result === null) {
+      child.kill('SIGKILL');
+      await exited;
+      throw new Error(`gearshift serve did not exit within ${STOP_TIMEOUT_MS} ms of SIGINT`);
+    }
+    return { ...result, stdout, stderr };
+  }
 }
 
 // A write through the HTTP API, as a script (not the page) would send it.
