@@ -207,6 +207,9 @@ void add_serve_command(CLI::App& parent, Action& action) {
   cmd->add_option("--bind", args->server.bind_address,
                   "Address to listen on (only this machine unless another is asked for)")
       ->default_str(args->server.bind_address);
+  cmd->add_option("--gearbox-dir", args->options.gearbox_dir,
+                  "Directory whose .toml files the dashboard may switch to by file name "
+                  "(default: the shipped gearboxes only)");
   cmd->add_option("--token", args->server.token,
                   "Token every write must carry (default: 128 random bits, new at every start)");
   cmd->add_option("--duration", args->duration_s,

@@ -22,6 +22,7 @@ add_custom_command(
 add_library(gearshift_io STATIC
   device_preset.cpp
   gearbox_loader.cpp
+  gearbox_choices.cpp
   csv_logger.cpp
   csv_table.cpp
   recording.cpp

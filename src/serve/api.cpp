@@ -110,9 +110,12 @@ std::string joined(const std::vector<std::string>& names) {
 ParsedWrite refused(std::string why) { return {std::nullopt, std::move(why)}; }
 ParsedWrite accepted(WriteCommand command) { return {std::move(command), {}}; }
 
-bool looks_like_path(std::string_view text) noexcept {
-  return text.find('/') != std::string_view::npos ||
-         (text.size() > 5 && text.substr(text.size() - 5) == ".toml");
+// The name of a .toml file alone: no directory, nothing that climbs out.
+bool is_toml_file_name(std::string_view text) noexcept {
+  constexpr std::string_view kExtension = ".toml";
+  return text.size() > kExtension.size() && text.ends_with(kExtension) &&
+         text.find_first_of("/\\") == std::string_view::npos &&
+         text.find("..") == std::string_view::npos;
 }
 
 double clamp_to(double value, const std::array<double, 2>& range) noexcept {
@@ -145,9 +148,11 @@ ParsedWrite parse_gearbox(const json& body, const WriteContext& context) {
   std::string name = std::get<0>(std::move(field));
   const bool shipped = std::find(context.gearboxes.begin(), context.gearboxes.end(), name) !=
                        context.gearboxes.end();
-  if (!shipped && !looks_like_path(name)) {
-    return refused(fmt::format("gearbox: unknown '{}' (expected one of {} or a .toml path)",
-                               printable(name), joined(context.gearboxes)));
+  if (!shipped && !is_toml_file_name(name)) {
+    return refused(
+        fmt::format("gearbox: unknown '{}' (expected one of {} or the name of a .toml "
+                    "file of the gearbox directory, without a directory)",
+                    printable(name), joined(context.gearboxes)));
   }
   return accepted(command::SetGearbox{std::move(name)});
 }
@@ -347,7 +352,7 @@ session::CommandResult apply(session::LiveControl& control, const WriteCommand& 
         } else if constexpr (std::is_same_v<C, command::Reset>) {
           return control.reset();
         } else if constexpr (std::is_same_v<C, command::SetGearbox>) {
-          return control.set_gearbox(c.name_or_path);
+          return control.set_gearbox(c.name);
         } else if constexpr (std::is_same_v<C, command::SetStability>) {
           return control.set_stability(c.spec);
         } else if constexpr (std::is_same_v<C, command::SetPointer>) {

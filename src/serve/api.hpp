@@ -55,7 +55,7 @@ struct Enable {};
 struct Disable {};
 struct Reset {};
 struct SetGearbox {
-  std::string name_or_path;
+  std::string name;
 };
 struct SetStability {
   std::string spec;
@@ -95,8 +95,10 @@ struct ParsedWrite {
 // UTF-8, at most kMaxJsonDepth deep), an object, the documented fields with
 // the right types, finite numbers, strings of at most kMaxStringBytes
 // without control characters, known values (gear, fault cause, operator
-// mode, stability spec, gearbox name or a path). An empty body counts as {}
-// for enable, disable and reset. Unknown fields are ignored.
+// mode, stability spec, a shipped gearbox name or the name of a .toml file
+// without a directory, which the session looks for in its gearbox
+// directory). An empty body counts as {} for enable, disable and reset.
+// Unknown fields are ignored.
 ParsedWrite parse_write(WritePath path, std::string_view body, const WriteContext& context);
 
 // Hands a validated command to the session.

@@ -19,6 +19,7 @@
 #include "core/triple_buffer.hpp"
 #include "gearbox/state_machines.hpp"
 #include "io/device_preset.hpp"
+#include "io/gearbox_choices.hpp"
 #include "io/gearbox_loader.hpp"
 #include "render/gearbox_renderer.hpp"
 #include "session/simulation_session.hpp"
@@ -247,6 +248,7 @@ struct LiveSession::Impl {
   };
 
   LiveOptions options;
+  io::GearboxChoices gearbox_choices;  // what set_gearbox() may load
   sim::LeverModel model;
   double rate_hz{0.0};
   std::array<Vec2, 2> workspace{};
@@ -389,6 +391,8 @@ LiveSession::LiveSession(const LiveOptions& options) : impl_(std::make_unique<Im
     control::validate(s.realtime_settings);
   }
   sim::grip_preset(options.grip);  // InputError("--grip") when unknown
+  // InputError("--gearbox-dir") when it is not a directory.
+  s.gearbox_choices = io::GearboxChoices(options.gearbox_dir);
   if (options.gearbox.empty()) {
     throw InputError("--gearbox", "expected a gearbox name or profile file");
   }
@@ -576,11 +580,11 @@ CommandResult LiveSession::reset() {
   return CommandResult::success();
 }
 
-CommandResult LiveSession::set_gearbox(const std::string& name_or_path) {
+CommandResult LiveSession::set_gearbox(const std::string& name) {
   Impl& s = *impl_;
   std::shared_ptr<gearbox::GearboxProfile> profile;
   try {
-    profile = std::make_shared<gearbox::GearboxProfile>(io::load_gearbox_profile(name_or_path));
+    profile = std::make_shared<gearbox::GearboxProfile>(s.gearbox_choices.load(name));
     check_gearbox_fits_device(*profile, s.model);
   } catch (const InputError& error) {
     return CommandResult::invalid(error.what());

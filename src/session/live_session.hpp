@@ -122,9 +122,11 @@ class LiveControl {
   virtual CommandResult enable() = 0;
   virtual CommandResult disable() = 0;
   virtual CommandResult reset() = 0;
-  // A shipped name or a TOML path; loaded, checked against the device and
-  // swapped in with the loop's blend.
-  virtual CommandResult set_gearbox(const std::string& name_or_path) = 0;
+  // A shipped name, or the file name of a .toml in the session's gearbox
+  // directory (LiveOptions::gearbox_dir; io/gearbox_choices.hpp), never any
+  // other path; loaded, checked against the device and swapped in with the
+  // loop's blend.
+  virtual CommandResult set_gearbox(const std::string& name) = 0;
   // A method spec ("tdpa", "fixed:b=20", ...), for both knob axes.
   virtual CommandResult set_stability(const std::string& spec) = 0;
   // The pointer grabs the knob through a spring toward `target_m`
@@ -140,6 +142,9 @@ class LiveControl {
 struct LiveOptions {
   std::string device;           // preset name or TOML path; empty = default preset
   std::string gearbox{"c635"};  // name or TOML path
+  // The directory whose .toml files set_gearbox() may load by file name
+  // (serve --gearbox-dir); empty: the shipped gearboxes only.
+  std::string gearbox_dir;
   std::string stability{"tdpa"};
   std::string grip{"firm"};  // the operator's grip when it shifts
   std::uint64_t seed{1};
@@ -187,7 +192,7 @@ class LiveSession final : public LiveControl {
   CommandResult enable() override;
   CommandResult disable() override;
   CommandResult reset() override;
-  CommandResult set_gearbox(const std::string& name_or_path) override;
+  CommandResult set_gearbox(const std::string& name) override;
   CommandResult set_stability(const std::string& spec) override;
   CommandResult set_pointer(std::optional<Vec2> target_m) override;
   CommandResult shift_to(const std::string& gear) override;

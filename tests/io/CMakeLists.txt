@@ -4,6 +4,7 @@ gearshift_test(gearshift_io_tests
     csv_logger_test.cpp
     preset_plant_test.cpp
     gearbox_loader_test.cpp
+    gearbox_choices_test.cpp
     recording_test.cpp
     gearbox_writer_test.cpp
   LIBS gearshift_io)

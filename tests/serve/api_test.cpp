@@ -88,17 +88,22 @@ TEST(DashboardApi, GearIsLeftToTheSessionWhenTheProfileIsNotKnown) {
   EXPECT_EQ(std::get<command::ShiftTo>(*parsed.command).gear, "7");
 }
 
-TEST(DashboardApi, GearboxPathsAreLeftToTheSessionAndUnknownNamesAreRefused) {
+TEST(DashboardApi, GearboxFileNamesAreLeftToTheSessionAndPathsAndUnknownNamesAreRefused) {
   const WriteContext context = context_with_gears();
-  for (const std::string name : {"c514", "data/gearboxes/c510.toml", "mine.toml", "/abs/x"}) {
+  for (const std::string name : {"c514", "mine.toml", "c510-stiff.toml", "a b.toml"}) {
     EXPECT_TRUE(parse_write(WritePath::Gearbox, R"({"gearbox": ")" + name + "\"}", context)
                     .command.has_value())
         << name;
   }
-  const ParsedWrite unknown = parse_write(WritePath::Gearbox, R"({"gearbox": "c999"})", context);
-  EXPECT_FALSE(unknown.command.has_value());
-  EXPECT_NE(unknown.error.find("c514"), std::string::npos)
-      << "lists the choices: " << unknown.error;
+  for (const std::string name :
+       {"c999", "data/gearboxes/c510.toml", "/abs/x.toml", "/abs/x", "../x.toml", "..toml",
+        "sub\\\\x.toml", "x..toml", ".toml", "x.toml/", "mine.TOML"}) {
+    const ParsedWrite refused =
+        parse_write(WritePath::Gearbox, R"({"gearbox": ")" + name + "\"}", context);
+    EXPECT_FALSE(refused.command.has_value()) << name;
+    EXPECT_NE(refused.error.find("c514"), std::string::npos)
+        << name << ": lists the choices: " << refused.error;
+  }
 }
 
 TEST(DashboardApi, EveryErrorIsOneLineEvenWhenTheValueIsNot) {

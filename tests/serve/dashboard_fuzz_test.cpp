@@ -40,7 +40,8 @@ const std::vector<std::vector<std::string>>& seed_bodies() {
       {"{}", ""},
       {"{}", ""},
       {"{}", ""},
-      {R"({"gearbox": "c514"})", R"({"gearbox": "c635"})", R"({"gearbox": "data/x.toml"})"},
+      {R"({"gearbox": "c514"})", R"({"gearbox": "c635"})", R"({"gearbox": "x.toml"})",
+       R"({"gearbox": "../x.toml"})"},
       {R"({"stability": "tdpa:amax=200"})", R"({"stability": "fixed:b=20"})",
        R"({"stability": "none"})"},
       {R"({"mode": "pointer", "target_m": [0.01, -0.02]})", R"({"mode": "release"})",
@@ -211,6 +212,14 @@ std::string why_not_well_formed(const std::string& path, const std::string& body
   if (path == "/api/gearbox") {
     if (!plain_string(doc, "gearbox")) {
       return "gearbox is not a plain string";
+    }
+    const std::string name = doc["gearbox"];
+    const bool shipped = name == "c510" || name == "c514" || name == "c635";
+    const bool file_name = name.size() > 5 && name.ends_with(".toml") &&
+                           name.find_first_of("/\\") == std::string::npos &&
+                           name.find("..") == std::string::npos;
+    if (!shipped && !file_name) {
+      return "gearbox is neither a shipped name nor a bare .toml file name";
     }
     return call.method == "set_gearbox" && call.text == doc["gearbox"] ? "" : "wrong call";
   }

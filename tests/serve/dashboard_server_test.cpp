@@ -347,11 +347,11 @@ TEST(DashboardServer, RefusedCommandIsAConflictWithTheSessionsReason) {
 TEST(DashboardServer, InvalidCommandIsABadRequestWithTheSessionsReason) {
   ServerHarness h;
   h.fake.answer_with(session::CommandResult::invalid("x.toml: no such file"));
-  const httplib::Result res = h.post("/api/gearbox", R"({"gearbox": "data/x.toml"})");
+  const httplib::Result res = h.post("/api/gearbox", R"({"gearbox": "x.toml"})");
   expect_json_error(res, 400, "invalid gearbox");
   EXPECT_NE(res->body.find("x.toml: no such file"), std::string::npos) << res->body;
   ASSERT_EQ(h.fake.call_count(), 1U);
-  EXPECT_EQ(h.fake.calls().front().text, "data/x.toml");
+  EXPECT_EQ(h.fake.calls().front().text, "x.toml");
 }
 
 // ---------------------------------------------------------------- paths, methods, sizes

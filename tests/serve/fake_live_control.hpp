@@ -119,8 +119,8 @@ class FakeLiveControl final : public session::LiveControl {
   session::CommandResult enable() override { return record({"enable", {}, {}, {}}); }
   session::CommandResult disable() override { return record({"disable", {}, {}, {}}); }
   session::CommandResult reset() override { return record({"reset", {}, {}, {}}); }
-  session::CommandResult set_gearbox(const std::string& name_or_path) override {
-    return record({"set_gearbox", name_or_path, {}, {}});
+  session::CommandResult set_gearbox(const std::string& name) override {
+    return record({"set_gearbox", name, {}, {}});
   }
   session::CommandResult set_stability(const std::string& spec) override {
     return record({"set_stability", spec, {}, {}});

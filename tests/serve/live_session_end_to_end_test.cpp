@@ -2,14 +2,22 @@
 // with the c635 gearbox, an ordinary control thread): what the page does
 // reaches the control loop and comes back in /api/state.
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "fake_live_control.hpp"
+#include "io/embedded_presets.hpp"
+#include "io/gearbox_loader.hpp"
 #include "serve/dashboard_server.hpp"
 #include "serve/httplib_abi.hpp"
 #include "session/live_session.hpp"
@@ -45,7 +53,9 @@ struct LiveHarness {
 
   httplib::Result post(const std::string& path, const std::string& body) const {
     const httplib::Headers headers{{"X-Gearshift-Token", testing::kTestToken}};
-    return client().Post(path, headers, body, "application/json");
+    httplib::Client c = client();
+    c.set_read_timeout(3, 0);
+    return c.Post(path, headers, body, "application/json");
   }
 
   json state() const {
@@ -128,6 +138,109 @@ TEST(DashboardEndToEnd, InjectedFaultRefusesShiftsUntilResetOverHttp) {
   EXPECT_EQ(reset->status, 200) << reset->body;
   const json cleared = h.poll_state([](const json& s) { return s["fault"] == "none"; });
   EXPECT_EQ(cleared["fault"], "none") << cleared.dump();
+}
+
+std::string shipped_text(std::string_view name) {
+  for (const io::EmbeddedPreset& preset : io::embedded_gearboxes()) {
+    if (preset.name == name) {
+      return std::string(preset.toml);
+    }
+  }
+  return {};
+}
+
+// A gearbox directory (choices/) with a profile, a FIFO and symlinks that
+// lead out, beside a valid profile outside it (outside/secret.toml).
+struct GearboxDirectory {
+  GearboxDirectory() {
+    namespace fs = std::filesystem;
+    root = fs::temp_directory_path() / ("gearshift-serve-dir-" + std::to_string(::getpid()));
+    fs::remove_all(root);
+    fs::create_directories(root / "choices");
+    fs::create_directories(root / "outside");
+    std::ofstream(root / "choices" / "good.toml") << shipped_text("c514");
+    std::ofstream(root / "outside" / "secret.toml") << shipped_text("c510");
+    ::mkfifo((root / "choices" / "pipe.toml").c_str(), 0600);
+    fs::create_symlink(root / "outside" / "secret.toml", root / "choices" / "out.toml");
+    fs::create_symlink(root / "outside" / "nonesuch.toml", root / "choices" / "nowhere.toml");
+  }
+  ~GearboxDirectory() {
+    // Should a server have opened the FIFO after all, a writer lets it go.
+    const int writer = ::open(fifo().c_str(), O_WRONLY | O_NONBLOCK);
+    if (writer >= 0) {
+      ::close(writer);
+    }
+    std::filesystem::remove_all(root);
+  }
+  GearboxDirectory(const GearboxDirectory&) = delete;
+  GearboxDirectory& operator=(const GearboxDirectory&) = delete;
+
+  std::string dir() const { return (root / "choices").string(); }
+  std::string fifo() const { return (root / "choices" / "pipe.toml").string(); }
+  std::string secret() const { return (root / "outside" / "secret.toml").string(); }
+
+  std::filesystem::path root;
+};
+
+TEST(DashboardEndToEnd, GearboxChangesTakeShippedNamesAndFilesOfTheGearboxDirectoryOnly) {
+  const GearboxDirectory files;
+  session::LiveOptions options = c635_without_realtime();
+  options.gearbox_dir = files.dir();
+  LiveHarness h(options);
+  (void)h.poll_state([](const json& s) { return s["tick"].get<std::uint64_t>() > 0; });
+
+  // What each refusal says, with the name asked for taken out: it must not
+  // tell whether anything outside the directory exists.
+  const auto refusal = [&](const std::string& name) {
+    const auto started = std::chrono::steady_clock::now();
+    const httplib::Result res = h.post("/api/gearbox", json({{"gearbox", name}}).dump());
+    if (!res) {
+      ADD_FAILURE() << name << ": no answer within 3 s (" << httplib::to_string(res.error()) << ")";
+      return std::string();
+    }
+    EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(2)) << name;
+    EXPECT_EQ(res->status, 400) << name << ": " << res->body;
+    const json body = json::parse(res->body, nullptr, false);
+    std::string error = body.value("error", std::string());
+    EXPECT_FALSE(error.empty()) << res->body;
+    EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+    for (std::size_t at = error.find(name); at != std::string::npos; at = error.find(name)) {
+      error.erase(at, name.size());
+    }
+    EXPECT_EQ(error.find(files.root.string()), std::string::npos) << name << ": " << error;
+    EXPECT_EQ(error.find("secret"), std::string::npos) << name << ": " << error;
+    EXPECT_EQ(error.find("nonesuch"), std::string::npos) << name << ": " << error;
+    return error;
+  };
+  for (const std::string& name :
+       {std::string("../outside/secret.toml"), files.secret(), std::string("sub/good.toml"),
+        std::string("..%2Foutside%2Fsecret.toml"), std::string("nonesuch.toml")}) {
+    (void)refusal(name);
+  }
+  const std::string fifo = refusal("pipe.toml");
+  EXPECT_NE(fifo.find("not a regular file"), std::string::npos) << fifo;
+  EXPECT_EQ(refusal("out.toml"), refusal("nowhere.toml"))
+      << "a symlink out is refused alike whether its target exists or not";
+  EXPECT_EQ(h.state()["gearbox_generation"], 0) << "nothing was swapped in";
+
+  const httplib::Result good = h.post("/api/gearbox", R"({"gearbox": "good.toml"})");
+  ASSERT_TRUE(good);
+  ASSERT_EQ(good->status, 200) << good->body;
+  const json swapped = h.poll_state([](const json& s) { return s["gearbox_generation"] == 1; });
+  EXPECT_EQ(swapped["gearbox"], io::load_gearbox_profile("c514").name) << swapped.dump();
+}
+
+TEST(DashboardEndToEnd, WithoutAGearboxDirectoryNoFileIsLoaded) {
+  const GearboxDirectory files;
+  LiveHarness h(c635_without_realtime());
+  for (const std::string& name : {std::string("good.toml"), files.dir() + "/good.toml"}) {
+    const httplib::Result res = h.post("/api/gearbox", json({{"gearbox", name}}).dump());
+    ASSERT_TRUE(res) << name;
+    EXPECT_EQ(res->status, 400) << name << ": " << res->body;
+  }
+  const httplib::Result shipped = h.post("/api/gearbox", R"({"gearbox": "c514"})");
+  ASSERT_TRUE(shipped);
+  EXPECT_EQ(shipped->status, 200) << shipped->body;
 }
 
 }  // namespace
