@@ -19,6 +19,7 @@
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "serve/dashboard_server.hpp"
+#include "serve/host_policy.hpp"
 #include "session/live_session.hpp"
 #include "session/simulation_session.hpp"
 #include "sim/hand.hpp"
@@ -207,6 +208,20 @@ void add_serve_command(CLI::App& parent, Action& action) {
   cmd->add_option("--bind", args->server.bind_address,
                   "Address to listen on (only this machine unless another is asked for)")
       ->default_str(args->server.bind_address);
+  cmd->add_option("--allow-host", args->server.allowed_hosts,
+                  "Also answer requests for this host name (NAME or NAME:PORT; repeatable), "
+                  "e.g. the name of this machine or a tunnel's local end; by default only the "
+                  "bound address and, on loopback, localhost")
+      ->check(CLI::Validator(
+          [](std::string& name) {
+            try {
+              serve::check_allowed_host(name);
+              return std::string();
+            } catch (const InputError& e) {
+              return std::string(e.what()).substr(e.where().size() + 2);
+            }
+          },
+          "HOST[:PORT]"));
   cmd->add_option("--gearbox-dir", args->options.gearbox_dir,
                   "Directory whose .toml files the dashboard may switch to by file name "
                   "(default: the shipped gearboxes only)");

@@ -54,19 +54,15 @@ file(GLOB GEARSHIFT_EXTRACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR
 add_library(gearshift_extract STATIC ${GEARSHIFT_EXTRACT_SOURCES})
 target_link_libraries(gearshift_extract PUBLIC gearshift_fit gearshift_io gearshift_session fmt::fmt)
 
-# The dashboard: HTTP server and the page it serves, embedded from
-# web/dashboard/. Debian builds cpp-httplib as a compiled library with
-# OpenSSL, zlib and Brotli support; its pkg-config file carries the macros
-# that must match the library's class layout, and the library itself.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# The dashboard: its own HTTP server (serve/http_server.hpp) and the page it
+# serves, embedded from web/dashboard/.
 file(GLOB GEARSHIFT_WEB_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/web/dashboard/*)
 gearshift_embed_files(GEARSHIFT_WEB_ASSETS_CPP HEADER serve/web_assets.hpp
   NAMESPACE gearshift::serve FUNCTION web_assets BASE ${PROJECT_SOURCE_DIR}/web/dashboard
   FILES ${GEARSHIFT_WEB_FILES})
 file(GLOB GEARSHIFT_SERVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/*.cpp)
 add_library(gearshift_serve STATIC ${GEARSHIFT_SERVE_SOURCES} ${GEARSHIFT_WEB_ASSETS_CPP})
-target_link_libraries(gearshift_serve PUBLIC gearshift_session PkgConfig::CPP_HTTPLIB
+target_link_libraries(gearshift_serve PUBLIC gearshift_session
   nlohmann_json::nlohmann_json fmt::fmt Threads::Threads)
 
 # Reports: the figures' data computed here, the plots drawn by Debian's

@@ -2,7 +2,7 @@
 // without sockets: which path is which, request bodies validated into
 // commands (or a one-line reason), and the session's state turned into the
 // documented JSON documents. The server (dashboard_server.hpp) only glues
-// these to httplib and to a session::LiveControl.
+// these to the HTTP server (http_server.hpp) and to a session::LiveControl.
 #pragma once
 
 #include <array>
@@ -20,6 +20,7 @@
 #include "control/fault.hpp"
 #include "core/vec.hpp"
 #include "gearbox/gearbox_profile.hpp"
+#include "serve/printable.hpp"
 #include "session/live_session.hpp"
 
 namespace gearshift::serve {
@@ -136,9 +137,5 @@ bool tokens_equal(std::string_view expected, std::string_view presented) noexcep
 
 // Content-Type for an embedded asset, by the file's extension.
 std::string_view content_type_for(std::string_view file_path) noexcept;
-
-// `text` made fit for a one-line message: control characters replaced by
-// '?', cut to `max_bytes` (at a UTF-8 character boundary) with "..." appended.
-std::string printable(std::string_view text, std::size_t max_bytes = 64);
 
 }  // namespace gearshift::serve

@@ -1,89 +1,70 @@
 #include "serve/dashboard_server.hpp"
 
-#include <atomic>
 #include <cerrno>
-#include <chrono>
-#include <exception>
 #include <map>
 #include <mutex>
 #include <optional>
 #include <random>
 #include <string_view>
-#include <system_error>
-#include <thread>
 #include <utility>
+#include <variant>
 
 #include <fmt/format.h>
-#include <sys/socket.h>
 
 #include "core/input_error.hpp"
 #include "serve/api.hpp"
-#include "serve/httplib_abi.hpp"
+#include "serve/host_policy.hpp"
+#include "serve/http_server.hpp"
 #include "serve/web_assets.hpp"
 
 namespace gearshift::serve {
 namespace {
 
 using nlohmann::json;
+using Reply = HttpServer::Reply;
 
-// A slow or stalled client holds one of httplib's workers at most this long
-// per read or write, and an idle kept-alive connection this long (which also
-// bounds how long stop() waits for it). Assumption: generous for loopback.
-constexpr int kSocketTimeoutS = 2;
-constexpr int kKeepAliveTimeoutS = 1;
-constexpr std::size_t kKeepAliveMaxRequests = 100;
-constexpr auto kListenWaitLimit = std::chrono::seconds(10);
-
-void send_json(httplib::Response& res, int status, const json& document) {
-  res.status = status;
-  res.set_content(to_body(document), "application/json");
-  res.set_header("Cache-Control", "no-store");
-  res.set_header("X-Content-Type-Options", "nosniff");
+HttpResponse json_response(int status, const json& document) {
+  HttpResponse response;
+  response.status = status;
+  response.content_type = "application/json";
+  response.body = to_body(document);
+  response.headers = {{"Cache-Control", "no-store"}, {"X-Content-Type-Options", "nosniff"}};
+  return response;
 }
 
-void send_error(httplib::Response& res, int status, std::string_view error) {
-  send_json(res, status, error_json(error));
+HttpResponse error_response(int status, std::string_view error) {
+  return json_response(status, error_json(error));
 }
 
-std::string_view reason_for(int status) noexcept {
-  switch (status) {
-    case 400:
-      return "bad request";
-    case 403:
-      return "missing or wrong token";
-    case 404:
-      return "no such path";
-    case 405:
-      return "method not allowed on this path";
-    case 411:
-      return "a body needs a Content-Length (chunked bodies are not accepted)";
-    case 413:
-      return "body larger than 64 KiB";
-    case 414:
-      return "request line too long";
-    case 500:
-      return "internal error";
-    default:
-      return "request failed";
-  }
+HttpResponse not_allowed(const HttpRequest& req, const char* allowed) {
+  HttpResponse response =
+      error_response(405, fmt::format("{} is not allowed on {} (allowed: {})",
+                                      printable(req.method, 16), printable(req.path), allowed));
+  response.headers.push_back({"Allow", allowed});
+  return response;
 }
 
-bool expects_body(const std::string& method) noexcept {
-  return method == "POST" || method == "PUT" || method == "PATCH" || method == "DELETE";
+bool is_read_method(const std::string& method) noexcept {
+  return method == "GET" || method == "HEAD";
 }
 
-// SO_REUSEADDR (a restart may bind while old connections linger in
-// TIME_WAIT) but not httplib's default SO_REUSEPORT, with which a second
-// server of the same user could bind the same port and share its requests.
-void listening_socket_options(socket_t sock) {
-  const int yes = 1;
-  (void)::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+// The two writes that may wait for the control loop to take an earlier swap
+// (up to the session's 500 ms) and read a file: made on the server's worker,
+// never on the thread that answers everything else.
+bool may_wait(const WriteCommand& command) noexcept {
+  return std::holds_alternative<command::SetGearbox>(command) ||
+         std::holds_alternative<command::SetStability>(command);
 }
 
 }  // namespace
 
 struct DashboardServer::Impl {
-  Impl(session::LiveControl& live, Options opts) : control(live), options(std::move(opts)) {
+  Impl(session::LiveControl& live, Options opts)
+      : control(live),
+        options(std::move(opts)),
+        http(
+            server_options(options), [this](const HttpRequest& req) { return handle(req); },
+            [](int status, std::string_view reason) { return error_response(status, reason); }) {
     if (options.token.empty()) {
       options.token = make_token();
     }
@@ -92,101 +73,69 @@ struct DashboardServer::Impl {
     for (const EmbeddedFile& file : files) {
       assets.emplace(std::string("/") + std::string(file.path), file);
     }
-    configure();
   }
 
-  void configure();
-  void handle(const httplib::Request& req, httplib::Response& res) const;
-  void serve_asset(const httplib::Request& req, httplib::Response& res) const;
-  void serve_read(ReadPath path, const httplib::Request& req, httplib::Response& res) const;
-  void serve_write(WritePath path, const httplib::Request& req, httplib::Response& res) const;
+  static HttpServerOptions server_options(const Options& options) {
+    HttpServerOptions http;
+    http.bind_address = options.bind_address;
+    http.port = options.port;
+    http.limits.max_body_bytes = kMaxBodyBytes;
+    http.max_connections = options.max_connections;
+    return http;
+  }
+
+  Reply handle(const HttpRequest& req) const;
+  std::optional<HttpResponse> refuse_host_or_origin(const HttpRequest& req) const;
+  HttpResponse serve_asset(const HttpRequest& req) const;
+  HttpResponse serve_read(ReadPath path, const HttpRequest& req) const;
+  Reply serve_write(WritePath path, const HttpRequest& req) const;
   WriteContext write_context(WritePath path) const;
+  HttpResponse answer(const session::CommandResult& result) const;
 
   session::LiveControl& control;
   Options options;
   std::map<std::string, EmbeddedFile, std::less<>> assets;  // "/index.html" -> file
-  httplib::Server server;
+  // Set in start(), after the bind (it needs the port) and before the
+  // server's threads run; read-only from then on.
+  std::optional<HostPolicy> hosts;
+  HttpServer http;
   std::mutex lifecycle_mutex;  // start() / stop()
-  std::thread listener;
-  std::atomic<bool> listen_returned{false};
-  int bound_port{0};
+  bool started{false};
 };
 
-void DashboardServer::Impl::configure() {
-  server.set_payload_max_length(kMaxBodyBytes);
-  server.set_read_timeout(kSocketTimeoutS, 0);
-  server.set_write_timeout(kSocketTimeoutS, 0);
-  server.set_keep_alive_timeout(kKeepAliveTimeoutS);
-  server.set_keep_alive_max_count(kKeepAliveMaxRequests);
-  server.set_socket_options(listening_socket_options);
-  // An answer goes out in two writes (headers, body): without this, Nagle's
-  // algorithm holds the body until the client's delayed ACK (~40 ms each).
-  server.set_tcp_nodelay(true);
-
-  const httplib::Server::Handler route = [this](const httplib::Request& req,
-                                                httplib::Response& res) { handle(req, res); };
-  server.Get(".*", route);
-  server.Post(".*", route);
-  server.Put(".*", route);
-  server.Patch(".*", route);
-  server.Delete(".*", route);
-
-  // Runs before httplib reads a body. httplib would read a chunked body or
-  // one without a length without any limit: refuse the first, and treat the
-  // second as the empty body HTTP/1.1 says it is (RFC 9112 6.3).
-  server.set_pre_routing_handler(
-      [this](const httplib::Request& req,
-             httplib::Response& res) -> httplib::Server::HandlerResponse {
-        if (!expects_body(req.method)) {
-          return httplib::Server::HandlerResponse::Unhandled;
-        }
-        if (req.has_header("Transfer-Encoding")) {
-          send_error(res, 411, reason_for(411));
-          return httplib::Server::HandlerResponse::Handled;
-        }
-        if (!req.has_header("Content-Length")) {
-          handle(req, res);
-          return httplib::Server::HandlerResponse::Handled;
-        }
-        return httplib::Server::HandlerResponse::Unhandled;
-      });
-
-  // httplib's own refusals (413, a request it cannot parse) come with an
-  // empty body: give them the JSON error body of every other answer.
-  server.set_error_handler(httplib::Server::HandlerWithResponse(
-      [](const httplib::Request& /*req*/,
-         httplib::Response& res) -> httplib::Server::HandlerResponse {
-        if (!res.body.empty()) {
-          return httplib::Server::HandlerResponse::Unhandled;
-        }
-        send_error(res, res.status, reason_for(res.status));
-        return httplib::Server::HandlerResponse::Handled;
-      }));
-
-  server.set_exception_handler(
-      [](const httplib::Request& /*req*/, httplib::Response& res, const std::exception_ptr& error) {
-        std::string what = "unknown exception";
-        try {
-          if (error) {
-            std::rethrow_exception(error);
-          }
-        } catch (const std::exception& e) {
-          what = e.what();
-        } catch (...) {
-          what = "unknown exception";
-        }
-        res.headers.clear();
-        send_error(res, 500, "internal error: " + printable(what, 200));
-      });
+std::optional<HttpResponse> DashboardServer::Impl::refuse_host_or_origin(
+    const HttpRequest& req) const {
+  const std::optional<std::string_view> host = req.header("Host");
+  if (!host) {
+    return error_response(421, fmt::format("a Host header naming this server is required "
+                                           "(expected {})",
+                                           hosts->describe()));
+  }
+  if (!hosts->accepts_host(*host)) {
+    return error_response(421, fmt::format("Host '{}' is not this server (expected {}; serve "
+                                           "--allow-host adds names)",
+                                           printable(*host), hosts->describe()));
+  }
+  if (req.header_count("Origin") > 1) {
+    return error_response(403, "more than one Origin header");
+  }
+  if (const std::optional<std::string_view> origin = req.header("Origin")) {
+    if (!hosts->accepts_origin(*origin)) {
+      return error_response(403, fmt::format("Origin '{}' may not use this server (expected "
+                                             "http:// and {})",
+                                             printable(*origin), hosts->describe()));
+    }
+  }
+  return std::nullopt;
 }
 
-void DashboardServer::Impl::handle(const httplib::Request& req, httplib::Response& res) const {
+Reply DashboardServer::Impl::handle(const HttpRequest& req) const {
+  if (std::optional<HttpResponse> refused = refuse_host_or_origin(req)) {
+    return *std::move(refused);
+  }
   const std::string& path = req.path;
-  const bool is_get = req.method == "GET" || req.method == "HEAD";
-  const bool is_post = req.method == "POST";
   if (path.rfind("/api/", 0) != 0) {
-    serve_asset(req, res);
-    return;
+    return serve_asset(req);
   }
   const std::optional<ReadPath> read = read_path(path);
   // The test hook's path does not exist unless the hooks are on. A plain
@@ -199,88 +148,83 @@ void DashboardServer::Impl::handle(const httplib::Request& req, httplib::Respons
     write = write_which != WritePath::TestFault || options.test_hooks;
   }
   if (!read && !write) {
-    send_error(res, 404, fmt::format("no such path: {}", printable(path)));
-    return;
+    return error_response(404, fmt::format("no such path: {}", printable(path)));
   }
-  if (is_get && read) {
-    serve_read(*read, req, res);
-    return;
+  if (is_read_method(req.method) && read) {
+    return serve_read(*read, req);
   }
-  if (is_post && write) {
-    serve_write(write_which, req, res);
-    return;
+  if (req.method == "POST" && write) {
+    return serve_write(write_which, req);
   }
-  const char* allowed = read && write ? "GET, POST" : (read ? "GET" : "POST");
-  send_error(res, 405,
-             fmt::format("{} is not allowed on {} (allowed: {})", printable(req.method, 16),
-                         printable(path), allowed));
-  res.set_header("Allow", allowed);
+  return not_allowed(req, read && write ? "GET, POST" : (read ? "GET" : "POST"));
 }
 
-void DashboardServer::Impl::serve_asset(const httplib::Request& req, httplib::Response& res) const {
+HttpResponse DashboardServer::Impl::serve_asset(const HttpRequest& req) const {
   const std::string path = req.path == "/" ? std::string("/index.html") : req.path;
   const auto it = assets.find(path);
   if (it == assets.end()) {
-    send_error(res, 404, fmt::format("no such path: {}", printable(req.path)));
-    return;
+    return error_response(404, fmt::format("no such path: {}", printable(req.path)));
   }
-  if (req.method != "GET" && req.method != "HEAD") {
-    send_error(res, 405,
-               fmt::format("{} is not allowed on {} (allowed: GET)", printable(req.method, 16),
-                           printable(req.path)));
-    res.set_header("Allow", "GET");
-    return;
+  if (!is_read_method(req.method)) {
+    return not_allowed(req, "GET");
   }
   const EmbeddedFile& file = it->second;
-  res.status = 200;
-  res.set_content(std::string(file.content), std::string(content_type_for(file.path)));
-  // Always revalidated: a rebuilt binary serves its own page at once.
-  res.set_header("Cache-Control", "no-cache");
-  res.set_header("X-Content-Type-Options", "nosniff");
-  // The page's address carries the token (?token=): never pass it on.
-  res.set_header("Referrer-Policy", "no-referrer");
+  HttpResponse response;
+  response.status = 200;
+  response.content_type = std::string(content_type_for(file.path));
+  response.body = std::string(file.content);
+  response.headers = {// Always revalidated: a rebuilt binary serves its own page at once.
+                      {"Cache-Control", "no-cache"},
+                      {"X-Content-Type-Options", "nosniff"},
+                      // The page's address carries the token (?token=): never pass it on.
+                      {"Referrer-Policy", "no-referrer"}};
+  return response;
 }
 
-void DashboardServer::Impl::serve_read(ReadPath path, const httplib::Request& req,
-                                       httplib::Response& res) const {
+HttpResponse DashboardServer::Impl::serve_read(ReadPath path, const HttpRequest& req) const {
   switch (path) {
     case ReadPath::Info:
-      send_json(res, 200, info_json(control.info()));
-      return;
+      return json_response(200, info_json(control.info()));
     case ReadPath::Gearbox: {
       const std::shared_ptr<const gearbox::GearboxProfile> profile = control.gearbox();
       if (!profile) {
-        send_error(res, 409, "no gearbox profile is being rendered");
-        return;
+        return error_response(409, "no gearbox profile is being rendered");
       }
-      send_json(res, 200, gearbox_json(*profile, control.latest().gearbox_generation));
-      return;
+      return json_response(200, gearbox_json(*profile, control.latest().gearbox_generation));
     }
     case ReadPath::State: {
       const session::LiveFrame frame = control.latest();
       const std::shared_ptr<const gearbox::GearboxProfile> profile = control.gearbox();
-      send_json(res, 200, state_json(frame, profile.get(), control.stability()));
-      return;
+      return json_response(200, state_json(frame, profile.get(), control.stability()));
     }
     case ReadPath::Trace: {
-      const auto param = [&req](const char* name) -> std::optional<std::string> {
-        if (!req.has_param(name)) {
-          return std::nullopt;
+      std::variant<QueryParameters, std::string> decoded = decode_query(req.query);
+      if (decoded.index() == 1) {
+        return error_response(400, std::get<1>(decoded));
+      }
+      std::optional<std::string> since;
+      std::optional<std::string> max;
+      for (auto& [name, value] : std::get<0>(decoded)) {
+        std::optional<std::string>* slot =
+            name == "since" ? &since : (name == "max" ? &max : nullptr);
+        if (slot == nullptr) {
+          continue;
         }
-        return req.get_param_value(name);
-      };
-      std::variant<TraceQuery, std::string> query = parse_trace_query(param("since"), param("max"));
+        if (slot->has_value()) {
+          return error_response(400, fmt::format("{}: given more than once", name));
+        }
+        *slot = std::move(value);
+      }
+      std::variant<TraceQuery, std::string> query = parse_trace_query(since, max);
       if (query.index() == 1) {
-        send_error(res, 400, std::get<1>(query));
-        return;
+        return error_response(400, std::get<1>(query));
       }
       const TraceQuery& q = std::get<0>(query);
-      send_json(res, 200,
-                trace_json(control.trace_since(q.since_tick, q.max_points), q.since_tick));
-      return;
+      return json_response(
+          200, trace_json(control.trace_since(q.since_tick, q.max_points), q.since_tick));
     }
   }
-  send_error(res, 404, "no such path");
+  return error_response(404, "no such path");
 }
 
 WriteContext DashboardServer::Impl::write_context(WritePath path) const {
@@ -301,29 +245,36 @@ WriteContext DashboardServer::Impl::write_context(WritePath path) const {
   return context;
 }
 
-void DashboardServer::Impl::serve_write(WritePath path, const httplib::Request& req,
-                                        httplib::Response& res) const {
-  const std::string header(kTokenHeader);
-  const std::string presented =
-      req.has_header(header) ? req.get_header_value(header) : std::string();
-  if (!tokens_equal(options.token, presented)) {
-    send_error(res, 403,
-               presented.empty() ? fmt::format("missing token: send it in the {} header", header)
-                                 : fmt::format("wrong token in the {} header", header));
-    return;
-  }
-  const ParsedWrite parsed = parse_write(path, req.body, write_context(path));
-  if (!parsed.command) {
-    send_error(res, 400, parsed.error);
-    return;
-  }
-  const session::CommandResult result = apply(control, *parsed.command);
+HttpResponse DashboardServer::Impl::answer(const session::CommandResult& result) const {
   if (result.ok) {
-    send_json(res, 200, ok_json());
-    return;
+    return json_response(200, ok_json());
   }
-  send_error(res, result.conflict ? 409 : 400,
-             printable(result.error.empty() ? std::string("refused") : result.error, 240));
+  return error_response(
+      result.conflict ? 409 : 400,
+      printable(result.error.empty() ? std::string("refused") : result.error, 240));
+}
+
+Reply DashboardServer::Impl::serve_write(WritePath path, const HttpRequest& req) const {
+  const std::string_view header = kTokenHeader;
+  if (req.header_count(header) > 1) {
+    return error_response(403, fmt::format("more than one {} header", header));
+  }
+  const std::string_view presented = req.header(header).value_or(std::string_view());
+  if (!tokens_equal(options.token, presented)) {
+    return error_response(403, presented.empty()
+                                   ? fmt::format("missing token: send it in the {} header", header)
+                                   : fmt::format("wrong token in the {} header", header));
+  }
+  ParsedWrite parsed = parse_write(path, req.body, write_context(path));
+  if (!parsed.command) {
+    return error_response(400, parsed.error);
+  }
+  if (may_wait(*parsed.command)) {
+    return HttpServer::Job([this, command = std::move(*parsed.command)] {
+      return answer(serve::apply(control, command));
+    });
+  }
+  return answer(serve::apply(control, *parsed.command));
 }
 
 DashboardServer::DashboardServer(session::LiveControl& control, Options options)
@@ -333,7 +284,7 @@ DashboardServer::~DashboardServer() { stop(); }
 
 void DashboardServer::start() {
   const std::lock_guard<std::mutex> lock(impl_->lifecycle_mutex);
-  if (impl_->listener.joinable()) {
+  if (impl_->started) {
     return;
   }
   const std::string& address = impl_->options.bind_address;
@@ -345,56 +296,34 @@ void DashboardServer::start() {
   if (address.empty()) {
     throw InputError("--bind", "expected an address of this machine, e.g. 127.0.0.1");
   }
-  errno = 0;
-  const int bound =
-      requested_port == 0
-          ? impl_->server.bind_to_any_port(address)
-          : (impl_->server.bind_to_port(address, requested_port) ? requested_port : -1);
-  if (bound <= 0) {
-    const int error = errno;
-    const std::string why = error != 0 ? std::error_code(error, std::generic_category()).message()
-                                       : std::string("address not found");
+  for (const std::string& name : impl_->options.allowed_hosts) {
+    check_allowed_host(name);
+  }
+  try {
+    impl_->http.listen();
+  } catch (const ListenError& e) {
+    const int error = e.error_number();
     if (error == EADDRINUSE || error == EACCES) {
       throw InputError("--port", fmt::format("cannot listen on {} port {}: {} (choose another "
                                              "port, or 0 for any free one)",
-                                             printable(address), requested_port, why));
+                                             printable(address), requested_port, e.what()));
     }
     throw InputError("--bind", fmt::format("cannot listen on '{}': {} (expected an address of "
                                            "this machine, e.g. 127.0.0.1)",
-                                           printable(address), why));
+                                           printable(address), e.what()));
   }
-  impl_->bound_port = bound;
-  impl_->listen_returned = false;
-  impl_->listener = std::thread([impl = impl_.get()] {
-    impl->server.listen_after_bind();
-    impl->listen_returned = true;
-  });
-  // httplib's stop() does nothing until the loop runs: wait for it, so that
-  // a stop() right after start() cannot be lost.
-  const auto give_up = std::chrono::steady_clock::now() + kListenWaitLimit;
-  while (!impl_->server.is_running() && !impl_->listen_returned &&
-         std::chrono::steady_clock::now() < give_up) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
+  impl_->hosts.emplace(address, impl_->http.port(), impl_->options.allowed_hosts);
+  impl_->http.start();
+  impl_->started = true;
 }
 
-int DashboardServer::port() const noexcept { return impl_->bound_port; }
+int DashboardServer::port() const noexcept { return impl_->http.port(); }
 
 const std::string& DashboardServer::token() const noexcept { return impl_->options.token; }
 
 void DashboardServer::stop() {
   const std::lock_guard<std::mutex> lock(impl_->lifecycle_mutex);
-  if (!impl_->listener.joinable()) {
-    return;
-  }
-  // start() waited for the loop to run, so this one stop() cannot be lost
-  // (httplib's stop() does nothing before the loop runs, and may be called
-  // only once while it runs).
-  while (!impl_->server.is_running() && !impl_->listen_returned) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  impl_->server.stop();
-  impl_->listener.join();
+  impl_->http.stop();
 }
 
 std::string DashboardServer::make_token() {

@@ -11,16 +11,13 @@
 #include <thread>
 #include <vector>
 
-#include <arpa/inet.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <nlohmann/json.hpp>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include "core/input_error.hpp"
 #include "fake_live_control.hpp"
+#include "raw_client.hpp"
 #include "serve/api.hpp"
 #include "serve/web_assets.hpp"
 
@@ -30,6 +27,7 @@ namespace {
 using nlohmann::json;
 using testing::FakeLiveControl;
 using testing::kTestToken;
+using testing::raw_exchange;
 using testing::RecordedCall;
 using testing::ServerHarness;
 
@@ -95,42 +93,6 @@ void expect_json_error(const httplib::Result& res, int status, const std::string
   const std::string error = body["error"].get<std::string>();
   EXPECT_FALSE(error.empty()) << what;
   EXPECT_EQ(error.find('\n'), std::string::npos) << what << ": " << error;
-}
-
-// Sends raw bytes to the server and returns everything it answers until it
-// closes the connection or 3 s pass (for requests httplib's client cannot
-// make: chunked bodies, POSTs without a length).
-std::string raw_exchange(int port, const std::string& request) {
-  const int sock = ::socket(AF_INET, SOCK_STREAM, 0);
-  if (sock < 0) {
-    return {};
-  }
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(static_cast<std::uint16_t>(port));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  timeval timeout{3, 0};
-  ::setsockopt(sock, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
-  std::string answer;
-  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): the sockets API
-  if (::connect(sock, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0 &&
-      ::send(sock, request.data(), request.size(), MSG_NOSIGNAL) ==
-          static_cast<ssize_t>(request.size())) {
-    char buffer[4096];
-    while (true) {
-      const ssize_t n = ::recv(sock, buffer, sizeof(buffer), 0);
-      if (n <= 0) {
-        break;
-      }
-      answer.append(buffer, static_cast<std::size_t>(n));
-      if (answer.find("\r\n\r\n") != std::string::npos &&
-          answer.find("\"ok\"") != std::string::npos && answer.back() == '}') {
-        break;
-      }
-    }
-  }
-  ::close(sock);
-  return answer;
 }
 
 // ---------------------------------------------------------------- tokens
@@ -408,13 +370,11 @@ TEST(DashboardServer, BodyLargerThan64KiBIsTooLargeAndChangesNothing) {
 TEST(DashboardServer, ChunkedBodyIsRefusedAndChangesNothing) {
   ServerHarness h;
   const std::string body = R"({"gearbox": "c514"})";
-  const std::string request =
-      "POST /api/gearbox HTTP/1.1\r\nHost: 127.0.0.1\r\n"
-      "X-Gearshift-Token: " +
-      std::string(kTestToken) +
-      "\r\nContent-Type: application/json\r\n"
-      "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n" +
-      fmt::format("{:x}\r\n", body.size()) + body + "\r\n0\r\n\r\n";
+  const std::string request = "POST /api/gearbox HTTP/1.1\r\nHost: " + h.host() +
+                              "\r\nX-Gearshift-Token: " + std::string(kTestToken) +
+                              "\r\nContent-Type: application/json\r\n"
+                              "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n" +
+                              fmt::format("{:x}\r\n", body.size()) + body + "\r\n0\r\n\r\n";
   const std::string answer = raw_exchange(h.server.port(), request);
   EXPECT_EQ(answer.rfind("HTTP/1.1 411", 0), 0U) << answer;
   EXPECT_NE(answer.find("\"ok\":false"), std::string::npos) << answer;
@@ -423,7 +383,8 @@ TEST(DashboardServer, ChunkedBodyIsRefusedAndChangesNothing) {
 
 TEST(DashboardServer, PostWithoutContentLengthHasAnEmptyBody) {
   ServerHarness h;
-  const std::string head = "Host: 127.0.0.1\r\nX-Gearshift-Token: " + std::string(kTestToken) +
+  const std::string head = "Host: " + h.host() +
+                           "\r\nX-Gearshift-Token: " + std::string(kTestToken) +
                            "\r\nConnection: close\r\n\r\n";
   const std::string enable = raw_exchange(h.server.port(), "POST /api/enable HTTP/1.1\r\n" + head);
   EXPECT_EQ(enable.rfind("HTTP/1.1 200", 0), 0U) << enable;

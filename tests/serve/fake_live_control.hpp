@@ -1,5 +1,5 @@
 // A LiveControl that records every command it is given (thread-safe: the
-// server calls it from httplib's workers) and answers reads from fixed,
+// server calls it from its event thread and its worker) and answers reads from fixed,
 // recognisable data; plus a harness that runs a DashboardServer over it on a
 // free loopback port, and an HTTP client for it.
 #pragma once
@@ -221,6 +221,9 @@ struct ServerHarness {
     httplib::Client c = client();
     return c.Get(path.c_str());
   }
+
+  // The Host header a client of this server sends ("127.0.0.1:PORT").
+  std::string host() const { return "127.0.0.1:" + std::to_string(server.port()); }
 
   FakeLiveControl fake;
   DashboardServer server;

@@ -4,9 +4,9 @@
 // macros change the layout of httplib::Request and the client classes, so
 // every file that includes the header must define them exactly as the library
 // was built, or it reads the library's objects with the wrong layout.
-// src/CMakeLists.txt passes them (pkg-config) to everything that links
-// gearshift_serve; this header defines them as well for any file compiled
-// without those flags. Include this instead of <httplib.h>.
+// tests/serve/CMakeLists.txt passes them (pkg-config) to the tests, which use
+// its client; this header defines them as well for any file compiled without
+// those flags. Include this instead of <httplib.h>.
 #pragma once
 
 #ifndef CPPHTTPLIB_OPENSSL_SUPPORT
