@@ -4,6 +4,8 @@
 #include <charconv>
 #include <cmath>
 #include <exception>
+#include <memory>
+#include <set>
 #include <type_traits>
 #include <utility>
 
@@ -49,6 +51,41 @@ int nesting_depth(std::string_view body, int limit) noexcept {
   return deepest;
 }
 
+// Watches the parser's events for a key that an object already has (the
+// parser itself would keep the last value silently): the keys of every
+// object being parsed, innermost last (depth bounded by nesting_depth()).
+class DuplicateKeyFinder {
+ public:
+  bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+        open_.emplace_back();
+        break;
+      case json::parse_event_t::object_end:
+        if (!open_.empty()) {
+          open_.pop_back();
+        }
+        break;
+      case json::parse_event_t::key:
+        if (!open_.empty() && parsed.is_string() && !duplicate_) {
+          const auto& key = parsed.get_ref<const std::string&>();
+          if (!open_.back().insert(key).second) {
+            duplicate_ = key;
+          }
+        }
+        break;
+      default:
+        break;
+    }
+    return true;
+  }
+  const std::optional<std::string>& duplicate() const noexcept { return duplicate_; }
+
+ private:
+  std::vector<std::set<std::string>> open_;
+  std::optional<std::string> duplicate_;
+};
+
 // The body as a JSON object, or the reason it is not one.
 std::variant<json, std::string> parse_object(std::string_view body, bool empty_is_object) {
   if (body.empty() && empty_is_object) {
@@ -58,12 +95,21 @@ std::variant<json, std::string> parse_object(std::string_view body, bool empty_i
     return fmt::format("body: nested deeper than {} levels", kMaxJsonDepth);
   }
   json document;
+  // Shared: the parser takes its callback by value.
+  const auto finder = std::make_shared<DuplicateKeyFinder>();
   try {
-    document = json::parse(body.begin(), body.end());
+    document = json::parse(body.begin(), body.end(),
+                           [finder](int depth, json::parse_event_t event, json& parsed) {
+                             return (*finder)(depth, event, parsed);
+                           });
   } catch (const json::parse_error& e) {
     return fmt::format("body: not valid JSON (at byte {})", e.byte);
   } catch (const json::exception& e) {
     return fmt::format("body: not valid JSON (error {})", e.id);
+  }
+  if (finder->duplicate()) {
+    return fmt::format("body: the key '{}' appears twice in one object",
+                       printable(*finder->duplicate()));
   }
   if (!document.is_object()) {
     return std::string("body: expected a JSON object, got ") + document.type_name();
@@ -468,16 +514,20 @@ json gearbox_json(const gearbox::GearboxProfile& profile, std::uint32_t generati
             {"selection_max_m", profile.grid.selection_max_m}}}};
 }
 
-json trace_json(const std::vector<session::TracePoint>& points, std::uint64_t since_tick) {
+json trace_json(const std::vector<session::TracePoint>& points, std::uint64_t since_tick,
+                std::size_t max_points) {
   json rows = json::array();
   std::uint64_t last_tick = since_tick;
-  for (const session::TracePoint& p : points) {
+  // The newest max_points: the ones before them are counted, not dropped silently.
+  const std::size_t skipped = points.size() > max_points ? points.size() - max_points : 0;
+  for (std::size_t i = skipped; i < points.size(); ++i) {
+    const session::TracePoint& p = points[i];
     rows.push_back(json::array({p.tick, p.time_s, p.knob_position_m.x, p.knob_position_m.y,
                                 p.commanded_force_n.x, p.commanded_force_n.y, p.operator_force_n.x,
                                 p.operator_force_n.y}));
     last_tick = std::max(last_tick, p.tick);
   }
-  return {{"points", std::move(rows)}, {"last_tick", last_tick}};
+  return {{"points", std::move(rows)}, {"last_tick", last_tick}, {"skipped", skipped}};
 }
 
 json ok_json() { return {{"ok", true}}; }

@@ -93,13 +93,13 @@ struct ParsedWrite {
 };
 
 // Validates a request body for `path` completely: JSON that parses (valid
-// UTF-8, at most kMaxJsonDepth deep), an object, the documented fields with
-// the right types, finite numbers, strings of at most kMaxStringBytes
-// without control characters, known values (gear, fault cause, operator
-// mode, stability spec, a shipped gearbox name or the name of a .toml file
-// without a directory, which the session looks for in its gearbox
-// directory). An empty body counts as {} for enable, disable and reset.
-// Unknown fields are ignored.
+// UTF-8, at most kMaxJsonDepth deep, no key twice in one object), an object,
+// the documented fields with the right types, finite numbers, strings of at
+// most kMaxStringBytes without control characters, known values (gear,
+// fault cause, operator mode, stability spec, a shipped gearbox name or the
+// name of a .toml file without a directory, which the session looks for in
+// its gearbox directory). An empty body counts as {} for enable, disable and
+// reset. Unknown fields are ignored.
 ParsedWrite parse_write(WritePath path, std::string_view body, const WriteContext& context);
 
 // Hands a validated command to the session.
@@ -120,8 +120,11 @@ nlohmann::json info_json(const session::LiveInfo& info);
 nlohmann::json state_json(const session::LiveFrame& frame, const gearbox::GearboxProfile* profile,
                           const std::string& stability);
 nlohmann::json gearbox_json(const gearbox::GearboxProfile& profile, std::uint32_t generation);
-// `since_tick` is the answer's last_tick when there are no points.
-nlohmann::json trace_json(const std::vector<session::TracePoint>& points, std::uint64_t since_tick);
+// `points`: every point after `since_tick` the history holds, oldest first;
+// the answer has the newest `max_points` of them and, as "skipped", how many
+// older ones it left out. `since_tick` is its last_tick when there are none.
+nlohmann::json trace_json(const std::vector<session::TracePoint>& points, std::uint64_t since_tick,
+                          std::size_t max_points);
 
 // {"ok": true} / {"ok": false, "error": error}.
 nlohmann::json ok_json();

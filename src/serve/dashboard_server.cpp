@@ -220,8 +220,10 @@ HttpResponse DashboardServer::Impl::serve_read(ReadPath path, const HttpRequest&
         return error_response(400, std::get<1>(query));
       }
       const TraceQuery& q = std::get<0>(query);
-      return json_response(
-          200, trace_json(control.trace_since(q.since_tick, q.max_points), q.since_tick));
+      // Everything after `since` that the history holds (10 s: well under
+      // kMaxTracePoints), so the answer can say how many it leaves out.
+      return json_response(200, trace_json(control.trace_since(q.since_tick, kMaxTracePoints),
+                                           q.since_tick, q.max_points));
     }
   }
   return error_response(404, "no such path");

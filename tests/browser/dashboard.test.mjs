@@ -402,6 +402,32 @@ describe('gearshift dashboard', () => {
     assert.equal(state.gear, null);
   });
 
+  test('a trace answer that left points out makes the page start its traces over and say so', async () => {
+    // The server leaves points out only when the page has fallen 10 s behind
+    // (a hidden tab): here one answer is made to say so.
+    let injected = false;
+    const pattern = '**/api/trace?*';
+    await page.route(pattern, async (route) => {
+      const response = await route.fetch();
+      const doc = await response.json();
+      if (!injected && doc.points.length > 0) {
+        injected = true;
+        doc.skipped = 7;
+      }
+      await route.fulfill({ response, json: doc });
+    });
+    try {
+      await waitInPage(page, 'the page to count the points left out',
+        () => document.querySelector('#trace-position')?.dataset.skipped === '7');
+      await waitInPage(page, 'the status line to say so',
+        () => document.querySelector('#status')?.textContent.includes('7 points left out'));
+    } finally {
+      await page.unroute(pattern);
+    }
+    await waitInPage(page, 'the traces to be drawn again',
+      () => Number(document.querySelector('#trace-position')?.dataset.points) > 10);
+  });
+
   test('no request left the loopback address', () => {
     assert.deepEqual(offLoopback, []);
   });

@@ -106,6 +106,50 @@ TEST(DashboardApi, GearboxFileNamesAreLeftToTheSessionAndPathsAndUnknownNamesAre
   }
 }
 
+TEST(DashboardApi, DuplicateKeysAreRefusedNamingTheKey) {
+  const WriteContext context = context_with_gears();
+  const struct {
+    WritePath path;
+    std::string body;
+    std::string key;
+  } cases[] = {
+      {WritePath::Gearbox, R"({"gearbox": "c514", "gearbox": "c635"})", "gearbox"},
+      {WritePath::Operator, R"({"mode": "shift", "gear": "1", "mode": "release"})", "mode"},
+      {WritePath::Operator, R"({"mode": "release", "extra": {"a": 1, "a": 2}})", "a"},
+      {WritePath::Disable, R"({"x": [{"y": 1, "y": 1}]})", "y"},
+  };
+  for (const auto& c : cases) {
+    const ParsedWrite parsed = parse_write(c.path, c.body, context);
+    EXPECT_FALSE(parsed.command.has_value()) << c.body;
+    EXPECT_NE(parsed.error.find("'" + c.key + "'"), std::string::npos) << parsed.error;
+    EXPECT_NE(parsed.error.find("twice"), std::string::npos) << parsed.error;
+  }
+  // The same key in two different objects is no duplicate.
+  const ParsedWrite fine =
+      parse_write(WritePath::Operator,
+                  R"({"mode": "release", "a": {"mode": 1}, "b": [{"a": 1}, {"a": 2}]})", context);
+  EXPECT_TRUE(fine.command.has_value()) << fine.error;
+}
+
+TEST(DashboardApi, TraceDocumentHasTheNewestPointsAndCountsTheOnesLeftOut) {
+  std::vector<session::TracePoint> points(7);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    points[i].tick = 100 + i;
+  }
+  const json doc = trace_json(points, 99, 3);
+  ASSERT_EQ(doc["points"].size(), 3U);
+  EXPECT_EQ(doc["points"][0][0], 104);
+  EXPECT_EQ(doc["points"][2][0], 106);
+  EXPECT_EQ(doc["skipped"], 4);
+  EXPECT_EQ(doc["last_tick"], 106);
+  const json whole = trace_json(points, 99, 7);
+  EXPECT_EQ(whole["points"].size(), 7U);
+  EXPECT_EQ(whole["skipped"], 0);
+  const json empty = trace_json({}, 5, 3);
+  EXPECT_EQ(empty["skipped"], 0);
+  EXPECT_EQ(empty["last_tick"], 5);
+}
+
 TEST(DashboardApi, EveryErrorIsOneLineEvenWhenTheValueIsNot) {
   const WriteContext context = context_with_gears();
   for (const std::string& body :

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -161,7 +162,7 @@ class BodyFuzzer {
       }
       case 6:  // two bodies spliced
         return body.substr(0, body.size() / 2) + seed.substr(seed.size() / 2) + body;
-      case 7:  // duplicate keys: the last one wins in the parser
+      case 7:  // duplicate keys: refused
         return body.empty() ? body
                             : body.substr(0, body.size() - 1) + ", \"" + random_key() +
                                   "\": " + random_value() + "}";
@@ -194,6 +195,42 @@ bool plain_string(const json& object, const char* key) {
   return true;
 }
 
+// Whether some object of the (valid JSON) text has a key twice, by a SAX
+// pass of its own: one set of keys per open object.
+bool has_duplicate_key(const std::string& text) {
+  struct Keys : json::json_sax_t {
+    std::vector<std::set<std::string>> open;
+    bool duplicate{false};
+    bool null() override { return true; }
+    bool boolean(bool /*value*/) override { return true; }
+    bool number_integer(number_integer_t /*value*/) override { return true; }
+    bool number_unsigned(number_unsigned_t /*value*/) override { return true; }
+    bool number_float(number_float_t /*value*/, const string_t& /*text*/) override { return true; }
+    bool string(string_t& /*value*/) override { return true; }
+    bool binary(binary_t& /*value*/) override { return true; }
+    bool start_object(std::size_t /*size*/) override {
+      open.emplace_back();
+      return true;
+    }
+    bool key(string_t& name) override {
+      duplicate = duplicate || !open.back().insert(name).second;
+      return true;
+    }
+    bool end_object() override {
+      open.pop_back();
+      return true;
+    }
+    bool start_array(std::size_t /*size*/) override { return true; }
+    bool end_array() override { return true; }
+    bool parse_error(std::size_t /*position*/, const std::string& /*token*/,
+                     const nlohmann::detail::exception& /*error*/) override {
+      return false;
+    }
+  } keys;
+  (void)json::sax_parse(text, &keys);
+  return keys.duplicate;
+}
+
 // Checks `call` against the body it came from; returns the reason it should
 // never have reached the session (empty: fine).
 std::string why_not_well_formed(const std::string& path, const std::string& body,
@@ -205,6 +242,9 @@ std::string why_not_well_formed(const std::string& path, const std::string& body
   const json doc = json::parse(body, nullptr, /*allow_exceptions=*/false);
   if (!doc.is_object()) {
     return "not a JSON object";
+  }
+  if (has_duplicate_key(body)) {
+    return "a key appears twice in one object";
   }
   if (bodyless) {
     return call.method == path.substr(5) ? "" : "wrong call " + call.method;

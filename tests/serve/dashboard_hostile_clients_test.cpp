@@ -184,6 +184,19 @@ TEST(DashboardServer, TwoDifferentContentLengthsAreRefusedAndChangeNothing) {
   EXPECT_EQ(status_of(answer), 200) << answer;
 }
 
+TEST(DashboardServer, AKeyTwiceInTheBodyIsRefusedNamingItAndChangesNothing) {
+  ServerHarness h;
+  const httplib::Result res = h.post("/api/gearbox", R"({"gearbox": "c514", "gearbox": "c635"})");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 400) << res->body;
+  EXPECT_NE(res->body.find("'gearbox'"), std::string::npos) << res->body;
+  const httplib::Result shift =
+      h.post("/api/operator", R"({"mode": "shift", "gear": "1", "gear": "R"})");
+  ASSERT_TRUE(shift);
+  EXPECT_EQ(shift->status, 400) << shift->body;
+  EXPECT_EQ(h.fake.call_count(), 0U);
+}
+
 // ---------------------------------------------------------------- Host and Origin
 
 TEST(DashboardServer, RequestsNamingAnotherHostAreMisdirectedOnEveryPathAndChangeNothing) {

@@ -514,11 +514,15 @@ TEST(DashboardServer, GearboxDescribesTheRenderedProfileForDrawing) {
   EXPECT_EQ(doc["grid"]["selection_max_m"], p.grid.selection_max_m);
 }
 
-TEST(DashboardServer, TraceReturnsThePointsAfterSinceAtMostMax) {
+// The server asks the session for every point after `since` (the history
+// holds 10 s, far less than kMaxTracePoints), answers the newest `max` of
+// them and says how many older ones it left out.
+TEST(DashboardServer, TraceReturnsTheNewestPointsAfterSinceAtMostMaxAndCountsTheOthers) {
   ServerHarness h;
   const json all = get_json(h, "/api/trace");
-  EXPECT_EQ(h.fake.last_trace_query(), std::make_pair(std::uint64_t{0}, kDefaultTracePoints));
+  EXPECT_EQ(h.fake.last_trace_query(), std::make_pair(std::uint64_t{0}, kMaxTracePoints));
   ASSERT_EQ(all["points"].size(), h.fake.trace().size());
+  EXPECT_EQ(all["skipped"], 0) << "fewer than the default max of " << kDefaultTracePoints;
   const session::TracePoint& first = h.fake.trace().front();
   EXPECT_EQ(all["points"][0],
             json::array({first.tick, first.time_s, first.knob_position_m.x, first.knob_position_m.y,
@@ -526,19 +530,24 @@ TEST(DashboardServer, TraceReturnsThePointsAfterSinceAtMostMax) {
                          first.operator_force_n.x, first.operator_force_n.y}));
   EXPECT_EQ(all["last_tick"], h.fake.trace().back().tick);
 
+  // The fake's points are at ticks 10, 20, ..., 500: 30 after tick 200.
   const json some = get_json(h, "/api/trace?since=200&max=5");
-  EXPECT_EQ(h.fake.last_trace_query(), std::make_pair(std::uint64_t{200}, std::size_t{5}));
+  EXPECT_EQ(h.fake.last_trace_query(), std::make_pair(std::uint64_t{200}, kMaxTracePoints));
   ASSERT_EQ(some["points"].size(), 5U);
-  for (const json& row : some["points"]) {
-    EXPECT_GT(row[0].get<std::uint64_t>(), 200U);
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(some["points"][i][0].get<std::uint64_t>(), 460U + 10U * i) << "the newest five";
   }
+  EXPECT_EQ(some["skipped"], 25) << "30 points after tick 200, 5 answered";
   EXPECT_EQ(some["last_tick"], h.fake.trace().back().tick);
 
   const json none = get_json(h, "/api/trace?since=99999");
   EXPECT_TRUE(none["points"].empty());
+  EXPECT_EQ(none["skipped"], 0);
   EXPECT_EQ(none["last_tick"], 99999) << "the page keeps its position when nothing is new";
 
-  (void)get_json(h, "/api/trace?max=1000000");
+  const json capped = get_json(h, "/api/trace?max=1000000");
+  EXPECT_EQ(capped["points"].size(), h.fake.trace().size());
+  EXPECT_EQ(capped["skipped"], 0);
   EXPECT_EQ(h.fake.last_trace_query().second, kMaxTracePoints);
 }
 

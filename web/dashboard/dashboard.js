@@ -128,6 +128,7 @@
     gearboxFetching: false,
     state: null,
     trace: [],             // [tick, t, sel, eng, fsel, feng, opsel, openg]
+    traceSkipped: 0,       // points the server left out (doc.skipped), in all
     lastTick: 0,
     stabilityInitialised: false,
     gearboxPosting: false,
@@ -578,6 +579,15 @@
       // The session restarted: start over.
       model.trace = [];
       model.lastTick = 0;
+    }
+    if (isNum(doc.skipped) && doc.skipped > 0) {
+      // The page fell behind (a hidden tab): the server sent the newest
+      // points and left out the ones between. Start over from them rather
+      // than draw a line across the gap.
+      model.trace = [];
+      model.traceSkipped += doc.skipped;
+      setAttr($('trace-position'), 'data-skipped', model.traceSkipped);
+      setStatus('warn', `trace: ${doc.skipped} points left out (the page fell behind)`);
     }
     for (const p of points) {
       if (Array.isArray(p) && p.length >= 8 && p[0] > model.lastTick) {
