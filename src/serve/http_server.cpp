@@ -38,10 +38,10 @@ constexpr std::size_t kReadChunkBytes = std::size_t{16} * 1024;
 // New connections taken per turn, so a flood of them cannot keep the loop
 // from the ones it has.
 constexpr int kAcceptsPerTurn = 64;
-// After a refusal the server shuts its side and reads what the client still
-// sends for at most this long or this much, then closes: closing with unread
-// bytes would reset the connection and could destroy the answer before the
-// client has read it.
+// Before closing a connection it has answered, the server shuts its side
+// and reads what the client still sends (the rest of a refused body, say)
+// for at most this long or this much: closing with unread bytes would reset
+// the connection and could destroy the answer before the client has read it.
 constexpr auto kLingerTime = std::chrono::milliseconds(2000);
 constexpr std::size_t kLingerMaxBytes = std::size_t{2} * 1024 * 1024;
 // Out of file descriptors: stop accepting for this long rather than spin.
@@ -94,7 +94,6 @@ struct HttpServer::Impl {
     std::string out;
     std::size_t sent{0};
     bool close_after_write{false};
-    bool linger_after_write{false};
     bool continue_sent{false};
     bool in_request{false};  // bytes of the current request have arrived
     // Answered and reading again, with bytes buffered that may already hold
@@ -433,7 +432,6 @@ void HttpServer::Impl::answer(Connection& c, const HttpResponse& response, bool 
 // closed (its bytes cannot be trusted to frame another request).
 void HttpServer::Impl::refuse(Connection& c, int status, std::string_view reason,
                               Clock::time_point now) {
-  c.linger_after_write = true;
   answer(c, error_response(status, reason), false, false, now);
 }
 
@@ -455,8 +453,7 @@ void HttpServer::Impl::write_some(Connection& c, Clock::time_point now) {
   c.out.clear();
   c.sent = 0;
   if (c.close_after_write) {
-    // Answered whole; refused requests may still be followed by bytes.
-    if (c.linger_after_write && ::shutdown(c.fd, SHUT_WR) == 0) {
+    if (::shutdown(c.fd, SHUT_WR) == 0) {
       c.phase = Phase::Draining;
       c.deadline = now + kLingerTime;
       return;
