@@ -62,11 +62,14 @@ demo: build-cli
 
 # The Google Benchmark suite, then the control thread's wake-up latency next
 # to cyclictest's at the same rate and priority (scripts/bench-latency.sh),
-# and the control timing with the dashboard open (scripts/bench-dashboard.sh).
+# the control timing with the dashboard open (scripts/bench-dashboard.sh),
+# and POST /api/disable and the control timing under a slowloris of 64
+# connections (scripts/bench-slowloris.sh).
 bench: build-cli
 	@$(GEARSHIFT)_bench --benchmark_counters_tabular=true
 	@bash scripts/bench-latency.sh $(GEARSHIFT)
 	@bash scripts/bench-dashboard.sh $(GEARSHIFT)
+	@bash scripts/bench-slowloris.sh $(GEARSHIFT)
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs -r clang-format -i

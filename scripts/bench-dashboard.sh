@@ -27,24 +27,13 @@ control_cpu=$((cpus - 1))
 client_cpus="0-$((cpus - 2))"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+# shellcheck source=scripts/serve-bench-lib.sh
+source "$root/scripts/serve-bench-lib.sh"
 
 run() {  # name, with-browser (yes/no)
   local name=$1 browser=$2
-  "$cli" serve --port 0 --token bench --duration "$duration" --priority "$priority" \
-    --summary-json "$work/$name.json" --cpu "$control_cpu" >"$work/$name.out" 2>"$work/$name.err" &
-  local pid=$!
-  local url=""
-  for _ in $(seq 200); do
-    url=$(grep -o 'http://[^ ]*' "$work/$name.out" 2>/dev/null || true)
-    [[ -n "$url" ]] && break
-    sleep 0.05
-  done
-  if [[ -z "$url" ]]; then
-    echo "bench-dashboard: serve did not start:" >&2
-    cat "$work/$name.err" >&2
-    kill "$pid" 2>/dev/null || true
-    exit 1
-  fi
+  start_serve "$name"
+  local pid=$serve_pid url=$serve_url
   if [[ "$browser" == yes ]]; then
     # Leave a second for the page to load inside the run, and stop before it ends.
     taskset -c "$client_cpus" node "$root/tests/browser/lib/hold_dashboard_open.mjs" "$url" "$((duration - 2))" \
