@@ -48,6 +48,7 @@ constexpr std::size_t kLingerMaxBytes = std::size_t{2} * 1024 * 1024;
 constexpr auto kAcceptPause = std::chrono::milliseconds(100);
 // The loop wakes at least this often (deadlines are checked then too).
 constexpr auto kMaxPollWait = std::chrono::milliseconds(1000);
+constexpr auto kPollRetryPause = std::chrono::milliseconds(10);
 
 std::string serialize(const HttpResponse& response, bool head_only, bool keep_alive) {
   std::string out =
@@ -232,9 +233,13 @@ void HttpServer::Impl::run() {
     // Rounded up, so a deadline is not polled for in a busy loop of 0 ms waits.
     const int timeout_ms =
         next_deadline <= now ? 0 : static_cast<int>(std::max<std::int64_t>(0, wait.count() + 1));
-    const int ready = ::poll(fds.data(), fds.size(), timeout_ms);
-    if (ready < 0 && errno != EINTR) {
-      break;
+    if (::poll(fds.data(), fds.size(), timeout_ms) < 0) {
+      // EINTR, or (ENOMEM) the kernel could not poll now: try again soon
+      // rather than leave the port unanswered.
+      if (errno != EINTR) {
+        std::this_thread::sleep_for(kPollRetryPause);
+      }
+      continue;
     }
     if (stopping.load(std::memory_order_acquire)) {
       break;
