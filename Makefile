@@ -62,12 +62,15 @@ demo: build-cli
 
 # The Google Benchmark suite, then the control thread's wake-up latency next
 # to cyclictest's at the same rate and priority (scripts/bench-latency.sh),
-# the control timing with the dashboard open (scripts/bench-dashboard.sh), and
-# how fast a stop and a stall take the torque away (scripts/bench-safety.py).
+# the control timing with the dashboard open (scripts/bench-dashboard.sh),
+# POST /api/disable and the control timing under a slowloris of 64
+# connections (scripts/bench-slowloris.sh), and how fast a stop and a stall
+# take the torque away (scripts/bench-safety.py).
 bench: build-cli
 	@$(GEARSHIFT)_bench --benchmark_counters_tabular=true
 	@bash scripts/bench-latency.sh $(GEARSHIFT)
 	@bash scripts/bench-dashboard.sh $(GEARSHIFT)
+	@bash scripts/bench-slowloris.sh $(GEARSHIFT)
 	@/usr/bin/python3 scripts/bench-safety.py $(GEARSHIFT)
 
 # Every input the CLI reads, mutated and replaced by special files, with the

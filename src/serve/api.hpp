@@ -2,7 +2,7 @@
 // without sockets: which path is which, request bodies validated into
 // commands (or a one-line reason), and the session's state turned into the
 // documented JSON documents. The server (dashboard_server.hpp) only glues
-// these to httplib and to a session::LiveControl.
+// these to the HTTP server (http_server.hpp) and to a session::LiveControl.
 #pragma once
 
 #include <array>
@@ -20,6 +20,7 @@
 #include "control/fault.hpp"
 #include "core/vec.hpp"
 #include "gearbox/gearbox_profile.hpp"
+#include "serve/printable.hpp"
 #include "session/live_session.hpp"
 
 namespace gearshift::serve {
@@ -55,7 +56,7 @@ struct Enable {};
 struct Disable {};
 struct Reset {};
 struct SetGearbox {
-  std::string name_or_path;
+  std::string name;
 };
 struct SetStability {
   std::string spec;
@@ -92,11 +93,13 @@ struct ParsedWrite {
 };
 
 // Validates a request body for `path` completely: JSON that parses (valid
-// UTF-8, at most kMaxJsonDepth deep), an object, the documented fields with
-// the right types, finite numbers, strings of at most kMaxStringBytes
-// without control characters, known values (gear, fault cause, operator
-// mode, stability spec, gearbox name or a path). An empty body counts as {}
-// for enable, disable and reset. Unknown fields are ignored.
+// UTF-8, at most kMaxJsonDepth deep, no key twice in one object), an object,
+// the documented fields with the right types, finite numbers, strings of at
+// most kMaxStringBytes without control characters, known values (gear,
+// fault cause, operator mode, stability spec, a shipped gearbox name or the
+// name of a .toml file without a directory, which the session looks for in
+// its gearbox directory). An empty body counts as {} for enable, disable and
+// reset. Unknown fields are ignored.
 ParsedWrite parse_write(WritePath path, std::string_view body, const WriteContext& context);
 
 // Hands a validated command to the session.
@@ -117,8 +120,11 @@ nlohmann::json info_json(const session::LiveInfo& info);
 nlohmann::json state_json(const session::LiveFrame& frame, const gearbox::GearboxProfile* profile,
                           const std::string& stability);
 nlohmann::json gearbox_json(const gearbox::GearboxProfile& profile, std::uint32_t generation);
-// `since_tick` is the answer's last_tick when there are no points.
-nlohmann::json trace_json(const std::vector<session::TracePoint>& points, std::uint64_t since_tick);
+// `points`: every point after `since_tick` the history holds, oldest first;
+// the answer has the newest `max_points` of them and, as "skipped", how many
+// older ones it left out. `since_tick` is its last_tick when there are none.
+nlohmann::json trace_json(const std::vector<session::TracePoint>& points, std::uint64_t since_tick,
+                          std::size_t max_points);
 
 // {"ok": true} / {"ok": false, "error": error}.
 nlohmann::json ok_json();
@@ -134,9 +140,5 @@ bool tokens_equal(std::string_view expected, std::string_view presented) noexcep
 
 // Content-Type for an embedded asset, by the file's extension.
 std::string_view content_type_for(std::string_view file_path) noexcept;
-
-// `text` made fit for a one-line message: control characters replaced by
-// '?', cut to `max_bytes` (at a UTF-8 character boundary) with "..." appended.
-std::string printable(std::string_view text, std::size_t max_bytes = 64);
 
 }  // namespace gearshift::serve

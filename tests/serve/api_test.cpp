@@ -88,17 +88,66 @@ TEST(DashboardApi, GearIsLeftToTheSessionWhenTheProfileIsNotKnown) {
   EXPECT_EQ(std::get<command::ShiftTo>(*parsed.command).gear, "7");
 }
 
-TEST(DashboardApi, GearboxPathsAreLeftToTheSessionAndUnknownNamesAreRefused) {
+TEST(DashboardApi, GearboxFileNamesAreLeftToTheSessionAndPathsAndUnknownNamesAreRefused) {
   const WriteContext context = context_with_gears();
-  for (const std::string name : {"c514", "data/gearboxes/c510.toml", "mine.toml", "/abs/x"}) {
+  for (const std::string name : {"c514", "mine.toml", "c510-stiff.toml", "a b.toml"}) {
     EXPECT_TRUE(parse_write(WritePath::Gearbox, R"({"gearbox": ")" + name + "\"}", context)
                     .command.has_value())
         << name;
   }
-  const ParsedWrite unknown = parse_write(WritePath::Gearbox, R"({"gearbox": "c999"})", context);
-  EXPECT_FALSE(unknown.command.has_value());
-  EXPECT_NE(unknown.error.find("c514"), std::string::npos)
-      << "lists the choices: " << unknown.error;
+  for (const std::string name :
+       {"c999", "data/gearboxes/c510.toml", "/abs/x.toml", "/abs/x", "../x.toml", "..toml",
+        "sub\\\\x.toml", "x..toml", ".toml", "x.toml/", "mine.TOML"}) {
+    const ParsedWrite refused =
+        parse_write(WritePath::Gearbox, R"({"gearbox": ")" + name + "\"}", context);
+    EXPECT_FALSE(refused.command.has_value()) << name;
+    EXPECT_NE(refused.error.find("c514"), std::string::npos)
+        << name << ": lists the choices: " << refused.error;
+  }
+}
+
+TEST(DashboardApi, DuplicateKeysAreRefusedNamingTheKey) {
+  const WriteContext context = context_with_gears();
+  const struct {
+    WritePath path;
+    std::string body;
+    std::string key;
+  } cases[] = {
+      {WritePath::Gearbox, R"({"gearbox": "c514", "gearbox": "c635"})", "gearbox"},
+      {WritePath::Operator, R"({"mode": "shift", "gear": "1", "mode": "release"})", "mode"},
+      {WritePath::Operator, R"({"mode": "release", "extra": {"a": 1, "a": 2}})", "a"},
+      {WritePath::Disable, R"({"x": [{"y": 1, "y": 1}]})", "y"},
+  };
+  for (const auto& c : cases) {
+    const ParsedWrite parsed = parse_write(c.path, c.body, context);
+    EXPECT_FALSE(parsed.command.has_value()) << c.body;
+    EXPECT_NE(parsed.error.find("'" + c.key + "'"), std::string::npos) << parsed.error;
+    EXPECT_NE(parsed.error.find("twice"), std::string::npos) << parsed.error;
+  }
+  // The same key in two different objects is no duplicate.
+  const ParsedWrite fine =
+      parse_write(WritePath::Operator,
+                  R"({"mode": "release", "a": {"mode": 1}, "b": [{"a": 1}, {"a": 2}]})", context);
+  EXPECT_TRUE(fine.command.has_value()) << fine.error;
+}
+
+TEST(DashboardApi, TraceDocumentHasTheNewestPointsAndCountsTheOnesLeftOut) {
+  std::vector<session::TracePoint> points(7);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    points[i].tick = 100 + i;
+  }
+  const json doc = trace_json(points, 99, 3);
+  ASSERT_EQ(doc["points"].size(), 3U);
+  EXPECT_EQ(doc["points"][0][0], 104);
+  EXPECT_EQ(doc["points"][2][0], 106);
+  EXPECT_EQ(doc["skipped"], 4);
+  EXPECT_EQ(doc["last_tick"], 106);
+  const json whole = trace_json(points, 99, 7);
+  EXPECT_EQ(whole["points"].size(), 7U);
+  EXPECT_EQ(whole["skipped"], 0);
+  const json empty = trace_json({}, 5, 3);
+  EXPECT_EQ(empty["skipped"], 0);
+  EXPECT_EQ(empty["last_tick"], 5);
 }
 
 TEST(DashboardApi, EveryErrorIsOneLineEvenWhenTheValueIsNot) {

@@ -11,16 +11,13 @@
 #include <thread>
 #include <vector>
 
-#include <arpa/inet.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <nlohmann/json.hpp>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include "core/input_error.hpp"
 #include "fake_live_control.hpp"
+#include "raw_client.hpp"
 #include "serve/api.hpp"
 #include "serve/web_assets.hpp"
 
@@ -30,6 +27,7 @@ namespace {
 using nlohmann::json;
 using testing::FakeLiveControl;
 using testing::kTestToken;
+using testing::raw_exchange;
 using testing::RecordedCall;
 using testing::ServerHarness;
 
@@ -95,42 +93,6 @@ void expect_json_error(const httplib::Result& res, int status, const std::string
   const std::string error = body["error"].get<std::string>();
   EXPECT_FALSE(error.empty()) << what;
   EXPECT_EQ(error.find('\n'), std::string::npos) << what << ": " << error;
-}
-
-// Sends raw bytes to the server and returns everything it answers until it
-// closes the connection or 3 s pass (for requests httplib's client cannot
-// make: chunked bodies, POSTs without a length).
-std::string raw_exchange(int port, const std::string& request) {
-  const int sock = ::socket(AF_INET, SOCK_STREAM, 0);
-  if (sock < 0) {
-    return {};
-  }
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(static_cast<std::uint16_t>(port));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  timeval timeout{3, 0};
-  ::setsockopt(sock, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
-  std::string answer;
-  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): the sockets API
-  if (::connect(sock, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0 &&
-      ::send(sock, request.data(), request.size(), MSG_NOSIGNAL) ==
-          static_cast<ssize_t>(request.size())) {
-    char buffer[4096];
-    while (true) {
-      const ssize_t n = ::recv(sock, buffer, sizeof(buffer), 0);
-      if (n <= 0) {
-        break;
-      }
-      answer.append(buffer, static_cast<std::size_t>(n));
-      if (answer.find("\r\n\r\n") != std::string::npos &&
-          answer.find("\"ok\"") != std::string::npos && answer.back() == '}') {
-        break;
-      }
-    }
-  }
-  ::close(sock);
-  return answer;
 }
 
 // ---------------------------------------------------------------- tokens
@@ -347,11 +309,11 @@ TEST(DashboardServer, RefusedCommandIsAConflictWithTheSessionsReason) {
 TEST(DashboardServer, InvalidCommandIsABadRequestWithTheSessionsReason) {
   ServerHarness h;
   h.fake.answer_with(session::CommandResult::invalid("x.toml: no such file"));
-  const httplib::Result res = h.post("/api/gearbox", R"({"gearbox": "data/x.toml"})");
+  const httplib::Result res = h.post("/api/gearbox", R"({"gearbox": "x.toml"})");
   expect_json_error(res, 400, "invalid gearbox");
   EXPECT_NE(res->body.find("x.toml: no such file"), std::string::npos) << res->body;
   ASSERT_EQ(h.fake.call_count(), 1U);
-  EXPECT_EQ(h.fake.calls().front().text, "data/x.toml");
+  EXPECT_EQ(h.fake.calls().front().text, "x.toml");
 }
 
 // ---------------------------------------------------------------- paths, methods, sizes
@@ -408,13 +370,11 @@ TEST(DashboardServer, BodyLargerThan64KiBIsTooLargeAndChangesNothing) {
 TEST(DashboardServer, ChunkedBodyIsRefusedAndChangesNothing) {
   ServerHarness h;
   const std::string body = R"({"gearbox": "c514"})";
-  const std::string request =
-      "POST /api/gearbox HTTP/1.1\r\nHost: 127.0.0.1\r\n"
-      "X-Gearshift-Token: " +
-      std::string(kTestToken) +
-      "\r\nContent-Type: application/json\r\n"
-      "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n" +
-      fmt::format("{:x}\r\n", body.size()) + body + "\r\n0\r\n\r\n";
+  const std::string request = "POST /api/gearbox HTTP/1.1\r\nHost: " + h.host() +
+                              "\r\nX-Gearshift-Token: " + std::string(kTestToken) +
+                              "\r\nContent-Type: application/json\r\n"
+                              "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n" +
+                              fmt::format("{:x}\r\n", body.size()) + body + "\r\n0\r\n\r\n";
   const std::string answer = raw_exchange(h.server.port(), request);
   EXPECT_EQ(answer.rfind("HTTP/1.1 411", 0), 0U) << answer;
   EXPECT_NE(answer.find("\"ok\":false"), std::string::npos) << answer;
@@ -423,7 +383,8 @@ TEST(DashboardServer, ChunkedBodyIsRefusedAndChangesNothing) {
 
 TEST(DashboardServer, PostWithoutContentLengthHasAnEmptyBody) {
   ServerHarness h;
-  const std::string head = "Host: 127.0.0.1\r\nX-Gearshift-Token: " + std::string(kTestToken) +
+  const std::string head = "Host: " + h.host() +
+                           "\r\nX-Gearshift-Token: " + std::string(kTestToken) +
                            "\r\nConnection: close\r\n\r\n";
   const std::string enable = raw_exchange(h.server.port(), "POST /api/enable HTTP/1.1\r\n" + head);
   EXPECT_EQ(enable.rfind("HTTP/1.1 200", 0), 0U) << enable;
@@ -553,11 +514,15 @@ TEST(DashboardServer, GearboxDescribesTheRenderedProfileForDrawing) {
   EXPECT_EQ(doc["grid"]["selection_max_m"], p.grid.selection_max_m);
 }
 
-TEST(DashboardServer, TraceReturnsThePointsAfterSinceAtMostMax) {
+// The server asks the session for every point after `since` (the history
+// holds 10 s, far less than kMaxTracePoints), answers the newest `max` of
+// them and says how many older ones it left out.
+TEST(DashboardServer, TraceReturnsTheNewestPointsAfterSinceAtMostMaxAndCountsTheOthers) {
   ServerHarness h;
   const json all = get_json(h, "/api/trace");
-  EXPECT_EQ(h.fake.last_trace_query(), std::make_pair(std::uint64_t{0}, kDefaultTracePoints));
+  EXPECT_EQ(h.fake.last_trace_query(), std::make_pair(std::uint64_t{0}, kMaxTracePoints));
   ASSERT_EQ(all["points"].size(), h.fake.trace().size());
+  EXPECT_EQ(all["skipped"], 0) << "fewer than the default max of " << kDefaultTracePoints;
   const session::TracePoint& first = h.fake.trace().front();
   EXPECT_EQ(all["points"][0],
             json::array({first.tick, first.time_s, first.knob_position_m.x, first.knob_position_m.y,
@@ -565,19 +530,24 @@ TEST(DashboardServer, TraceReturnsThePointsAfterSinceAtMostMax) {
                          first.operator_force_n.x, first.operator_force_n.y}));
   EXPECT_EQ(all["last_tick"], h.fake.trace().back().tick);
 
+  // The fake's points are at ticks 10, 20, ..., 500: 30 after tick 200.
   const json some = get_json(h, "/api/trace?since=200&max=5");
-  EXPECT_EQ(h.fake.last_trace_query(), std::make_pair(std::uint64_t{200}, std::size_t{5}));
+  EXPECT_EQ(h.fake.last_trace_query(), std::make_pair(std::uint64_t{200}, kMaxTracePoints));
   ASSERT_EQ(some["points"].size(), 5U);
-  for (const json& row : some["points"]) {
-    EXPECT_GT(row[0].get<std::uint64_t>(), 200U);
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(some["points"][i][0].get<std::uint64_t>(), 460U + 10U * i) << "the newest five";
   }
+  EXPECT_EQ(some["skipped"], 25) << "30 points after tick 200, 5 answered";
   EXPECT_EQ(some["last_tick"], h.fake.trace().back().tick);
 
   const json none = get_json(h, "/api/trace?since=99999");
   EXPECT_TRUE(none["points"].empty());
+  EXPECT_EQ(none["skipped"], 0);
   EXPECT_EQ(none["last_tick"], 99999) << "the page keeps its position when nothing is new";
 
-  (void)get_json(h, "/api/trace?max=1000000");
+  const json capped = get_json(h, "/api/trace?max=1000000");
+  EXPECT_EQ(capped["points"].size(), h.fake.trace().size());
+  EXPECT_EQ(capped["skipped"], 0);
   EXPECT_EQ(h.fake.last_trace_query().second, kMaxTracePoints);
 }
 

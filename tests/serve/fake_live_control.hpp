@@ -1,5 +1,5 @@
 // A LiveControl that records every command it is given (thread-safe: the
-// server calls it from httplib's workers) and answers reads from fixed,
+// server calls it from its event thread and its worker) and answers reads from fixed,
 // recognisable data; plus a harness that runs a DashboardServer over it on a
 // free loopback port, and an HTTP client for it.
 #pragma once
@@ -119,8 +119,8 @@ class FakeLiveControl final : public session::LiveControl {
   session::CommandResult enable() override { return record({"enable", {}, {}, {}}); }
   session::CommandResult disable() override { return record({"disable", {}, {}, {}}); }
   session::CommandResult reset() override { return record({"reset", {}, {}, {}}); }
-  session::CommandResult set_gearbox(const std::string& name_or_path) override {
-    return record({"set_gearbox", name_or_path, {}, {}});
+  session::CommandResult set_gearbox(const std::string& name) override {
+    return record({"set_gearbox", name, {}, {}});
   }
   session::CommandResult set_stability(const std::string& spec) override {
     return record({"set_stability", spec, {}, {}});
@@ -221,6 +221,9 @@ struct ServerHarness {
     httplib::Client c = client();
     return c.Get(path.c_str());
   }
+
+  // The Host header a client of this server sends ("127.0.0.1:PORT").
+  std::string host() const { return "127.0.0.1:" + std::to_string(server.port()); }
 
   FakeLiveControl fake;
   DashboardServer server;
