@@ -276,9 +276,14 @@ struct LiveSession::Impl {
   std::vector<std::unique_ptr<stability::StabilityFilter>> filters;
   std::string stability_spec;
 
-  // Non-real-time side: commands serialize on command_mutex; frame reads and
-  // the trace history on their own mutexes. The control thread takes none.
+  // Non-real-time side: commands serialize on command_mutex, held only
+  // briefly (a dashboard answers reads and disables on one thread, which
+  // must never wait behind a swap); a gearbox or stability change holds
+  // swap_mutex while it waits for the loop to take it, so changes come one
+  // at a time; frame reads and the trace history have mutexes of their own.
+  // The control thread takes none.
   mutable std::mutex command_mutex;
+  std::mutex swap_mutex;
   mutable std::mutex frame_mutex;
   mutable RtFrame last_frame{};
   // The trace history: a ring of fixed size, oldest at trace_first (the pump
@@ -317,6 +322,26 @@ struct LiveSession::Impl {
     }
     gear_names.push_back(name);
     return gear_names.back().c_str();
+  }
+
+  // Tries `hand_over` (a swap request to the loop) until the loop takes it
+  // or kSwapWait has passed, taking back what the loop retires meanwhile;
+  // swap_mutex held, command_mutex only around each take-back, so other
+  // commands and reads go on while it waits.
+  template <typename HandOver>
+  bool wait_to_hand_over(HandOver&& hand_over) {
+    const auto deadline = std::chrono::steady_clock::now() + kSwapWait;
+    while (!hand_over()) {
+      {
+        const std::lock_guard<std::mutex> lock(command_mutex);
+        reclaim_locked();
+      }
+      if (std::chrono::steady_clock::now() > deadline) {
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return true;
   }
 
   // Takes back what the loop has retired; command_mutex held.
@@ -693,28 +718,24 @@ CommandResult LiveSession::set_gearbox(const std::string& name) {
   } catch (const InputError& error) {
     return CommandResult::invalid(error.what());
   }
-  const std::lock_guard<std::mutex> lock(s.command_mutex);
-  if (s.profiles.size() >= kMaxGearboxChanges) {
-    return CommandResult::refused("too many gearbox changes in one session");
-  }
+  const std::lock_guard<std::mutex> swap_lock(s.swap_mutex);
   auto renderer = std::make_unique<render::GearboxRenderer>(*profile);
   // Start the new state machines where the knob is (ControlLoop swap rule).
   renderer->reset(s.newest_frame().sample.knob_position_m);
   // The profile is addressable by its generation before the loop can take it.
   {
     const std::lock_guard<std::mutex> profiles_lock(s.profiles_mutex);
+    if (s.profiles.size() >= kMaxGearboxChanges) {
+      return CommandResult::refused("too many gearbox changes in one session");
+    }
     s.profiles.push_back(profile);
   }
-  const auto deadline = std::chrono::steady_clock::now() + kSwapWait;
-  while (!s.rig->loop().request_renderer_swap(renderer.get())) {
-    s.reclaim_locked();
-    if (std::chrono::steady_clock::now() > deadline) {
-      const std::lock_guard<std::mutex> profiles_lock(s.profiles_mutex);
-      s.profiles.pop_back();
-      return CommandResult::refused("an earlier gearbox change is still blending in");
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  if (!s.wait_to_hand_over([&] { return s.rig->loop().request_renderer_swap(renderer.get()); })) {
+    const std::lock_guard<std::mutex> profiles_lock(s.profiles_mutex);
+    s.profiles.pop_back();
+    return CommandResult::refused("an earlier gearbox change is still blending in");
   }
+  const std::lock_guard<std::mutex> lock(s.command_mutex);
   s.renderers.push_back(std::move(renderer));
   return CommandResult::success();
 }
@@ -730,15 +751,11 @@ CommandResult LiveSession::set_stability(const std::string& spec) {
   } catch (const InputError& error) {
     return CommandResult::invalid(error.what());
   }
-  const std::lock_guard<std::mutex> lock(s.command_mutex);
-  const auto deadline = std::chrono::steady_clock::now() + kSwapWait;
-  while (!s.rig->loop().request_stability_swap(filter.get())) {
-    s.reclaim_locked();
-    if (std::chrono::steady_clock::now() > deadline) {
-      return CommandResult::refused("an earlier stability change is still pending");
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const std::lock_guard<std::mutex> swap_lock(s.swap_mutex);
+  if (!s.wait_to_hand_over([&] { return s.rig->loop().request_stability_swap(filter.get()); })) {
+    return CommandResult::refused("an earlier stability change is still pending");
   }
+  const std::lock_guard<std::mutex> lock(s.command_mutex);
   s.filters.push_back(std::move(filter));
   s.stability_spec = spec;
   return CommandResult::success();

@@ -3,6 +3,7 @@
 #include "session/live_session.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -174,6 +175,24 @@ TEST(LiveSession, StabilityMethodSwapsWhileRunningAndABadSpecChangesNothing) {
   EXPECT_EQ(session.stability(), "mmbpa");
   ASSERT_TRUE(eventually([&] { return std::string(session.latest().lifecycle) == "active"; }));
   EXPECT_STREQ(session.latest().fault, "none");
+}
+
+TEST(LiveSession, ReadsAndCommandsNeverWaitBehindAChangeTheLoopHasNotTaken) {
+  // Not started: the loop takes no swap, so a second change waits its full
+  // half second for the first to be taken.
+  LiveSession session(test_options());
+  ASSERT_TRUE(session.set_stability("fixed:b=20").ok);
+  std::atomic<bool> change_returned{false};
+  std::thread change([&] {
+    EXPECT_TRUE(session.set_stability("tdpa").conflict);
+    change_returned.store(true);
+  });
+  std::this_thread::sleep_for(100ms);  // the change is waiting
+  EXPECT_EQ(session.stability(), "fixed:b=20");
+  EXPECT_TRUE(session.set_pointer(Vec2{0.0, 0.001}).ok);
+  EXPECT_TRUE(session.disable().ok);
+  EXPECT_FALSE(change_returned.load()) << "a read or a command waited for the change";
+  change.join();
 }
 
 TEST(LiveSession, PointerDragsTheKnobThroughItsSpringAndLetsGo) {
