@@ -1,8 +1,6 @@
 #include "io/gearbox_choices.hpp"
 
 #include <algorithm>
-#include <array>
-#include <cerrno>
 #include <filesystem>
 #include <optional>
 #include <system_error>
@@ -15,6 +13,7 @@
 
 #include "core/input_error.hpp"
 #include "io/gearbox_loader.hpp"
+#include "io/input_file.hpp"
 #include "io/toml_input.hpp"
 
 namespace gearshift::io {
@@ -22,7 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr std::size_t kMaxProfileBytes = std::size_t{1} << 20;  // as the CLI's loader
 constexpr std::string_view kExtension = ".toml";
 constexpr std::size_t kMaxNamesListed = 20;
 // Directory entries looked at for the list of choices at most.
@@ -92,31 +90,15 @@ std::optional<std::string> read_checked(const fs::path& path, const struct stat&
     (void)::close(fd);
     return std::nullopt;
   }
-  std::string text;
-  std::array<char, std::size_t{64} * 1024> buffer{};
-  while (true) {
-    const ssize_t n = ::read(fd, buffer.data(), buffer.size());
-    if (n < 0 && errno == EINTR) {
-      continue;
-    }
-    if (n < 0) {
-      (void)::close(fd);
-      throw InputError("gearbox", fmt::format("'{}': cannot read the file", name));
-    }
-    if (n == 0) {
-      break;
-    }
-    text.append(buffer.data(), static_cast<std::size_t>(n));
-    if (text.size() > kMaxProfileBytes) {
-      (void)::close(fd);
-      throw InputError("gearbox",
-                       fmt::format("'{}': larger than {} bytes (a gearbox profile is a small "
-                                   "TOML file)",
-                                   name, kMaxProfileBytes));
-    }
+  try {
+    // Errors name the request's file name, never the directory's path.
+    std::string text = read_open_file(fd, "'" + name + "'", kMaxTomlFileBytes, "gearbox profile");
+    (void)::close(fd);
+    return text;
+  } catch (const InputError& error) {
+    (void)::close(fd);
+    throw InputError("gearbox", error.what());
   }
-  (void)::close(fd);
-  return text;
 }
 
 }  // namespace

@@ -66,6 +66,16 @@ std::string read_input_file(const std::string& path, std::uintmax_t max_bytes,
     throw InputError(path, fmt::format("cannot read file (it is {}{})", type,
                                        S_ISDIR(info.st_mode) ? "" : ", not a regular file"));
   }
+  return read_open_file(file.get(), path, max_bytes, kind);
+}
+
+std::string read_open_file(int fd, const std::string& origin, std::uintmax_t max_bytes,
+                           std::string_view kind) {
+  const std::string& path = origin;
+  struct stat info {};
+  if (::fstat(fd, &info) != 0) {
+    throw InputError(path, "cannot read file (" + read_error_reason(errno) + ")");
+  }
   if (info.st_size > 0 && static_cast<std::uintmax_t>(info.st_size) > max_bytes) {
     too_large(path, max_bytes, kind);
   }
@@ -85,7 +95,7 @@ std::string read_input_file(const std::string& path, std::uintmax_t max_bytes,
       capacity = std::min<std::uintmax_t>(limit, 2 * capacity);
       text.resize(static_cast<std::size_t>(capacity));
     }
-    const ssize_t got = ::read(file.get(), text.data() + used, text.size() - used);
+    const ssize_t got = ::read(fd, text.data() + used, text.size() - used);
     if (got < 0) {
       if (errno == EINTR) {
         continue;

@@ -45,6 +45,12 @@ inline constexpr std::uintmax_t kMaxFaultDumpBytes = 4 * kMebibyte;
 std::string read_input_file(const std::string& path, std::uintmax_t max_bytes,
                             std::string_view kind);
 
+// The rest of a regular file its caller has opened and checked itself (a
+// descriptor), bounded as read_input_file is; errors name `origin`. The
+// descriptor stays open.
+std::string read_open_file(int fd, const std::string& origin, std::uintmax_t max_bytes,
+                           std::string_view kind);
+
 // What a file of this st_mode is, for messages: "a directory", "a FIFO",
 // "a character device", "a block device", "a socket", "a regular file"
 // (else "an unknown kind of file").
