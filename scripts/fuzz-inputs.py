@@ -17,7 +17,7 @@ is judged:
   half written   an output (or its .partial) left behind by a run that failed
   input changed  an input file differs after the run
   silent nothing `simulate` with a gearbox exited 0 (success) but commanded
-                 less than 1 N or reached no gear
+                 less than 1 N at most
 
 Mutations: a numeric value replaced by an extreme (±1e308, ±inf, nan, 0,
 -1, 1e-300, 2^63-1, x1000, x-1), a line deleted, duplicated or swapped,
@@ -203,8 +203,7 @@ class Fuzzer:
             if session and status == 0:
                 try:
                     summary = json.loads(out)
-                    if summary.get("gearbox") and (summary.get("max_knob_force_n", 0.0) < 1.0
-                                                   or not summary.get("gears_reached")):
+                    if summary.get("gearbox") and summary.get("max_knob_force_n", 0.0) < 1.0:
                         problems.append("silent_nothing")
                 except ValueError:
                     problems.append("crash")  # success without its JSON

@@ -161,6 +161,13 @@ std::string failed_check_message(const SessionChecks& c) {
                   c.reference_force_n);
     return line;
   }
+  if (!c.ramped_in) {
+    std::snprintf(line, sizeof line,
+                  "check rendered_force failed: the session ended before the soft start had "
+                  "ramped its forces in (it reached %.0f %%): nothing of the profile was rendered",
+                  100.0 * c.max_ramp_scale);
+    return line;
+  }
   if (!c.interlock) {
     std::snprintf(line, sizeof line,
                   "check interlock failed: two gears engaged in %u ticks, gate crossed while "
@@ -237,6 +244,7 @@ class SessionHook final : public control::CycleHook {
     }
     max_requested_force_n =
         std::max(max_requested_force_n, norm(rig_.loop().last_sample().rendered_force_n));
+    max_ramp_scale = std::max(max_ramp_scale, rig_.loop().last_sample().ramp_scale);
     if (render::GearboxRenderer* gearbox = rig_.gearbox_renderer()) {
       track_gears(*gearbox, counters);
       if (wall_gave_way_below_limits(*gearbox, rig_.loop().last_sample())) {
@@ -256,6 +264,7 @@ class SessionHook final : public control::CycleHook {
 
   double max_operator_force_n{0.0};
   double max_requested_force_n{0.0};  // largest |renderer output|
+  double max_ramp_scale{0.0};         // how far the soft start got
   // Ticks with a wall penetrated too deep while the device was below its
   // force limits (SessionChecks).
   std::uint32_t wall_penetration_below_limit{0};
@@ -685,6 +694,10 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
       judge_session(hook.max_requested_force_n, result.max_knob_force_n,
                     profile ? profile_peak_force_n(*profile) : 0.0,
                     profile ? &result.violations : nullptr, hook.wall_penetration_below_limit);
+  if (profile) {
+    result.checks.max_ramp_scale = hook.max_ramp_scale;
+    result.checks.ramped_in = hook.max_ramp_scale >= 1.0;
+  }
   return result;
 }
 
@@ -784,7 +797,10 @@ nlohmann::json to_json(const SessionChecks& c) {
                    {"requested_n", c.requested_force_n},
                    {"delivered_n", c.delivered_force_n},
                    {"reference_n", c.reference_force_n},
-                   {"min_fraction", kMinDeliveredFraction}}}};
+                   {"min_fraction", kMinDeliveredFraction},
+                   {"ramped_in", c.ramped_in},
+                   {"max_ramp_scale", c.max_ramp_scale}}}};
+  checks["rendered_force"]["passed"] = c.rendered_force && c.ramped_in;
   checks["interlock"] = c.has_gearbox
                             ? json{{"passed", c.interlock},
                                    {"two_gears", c.two_gears},

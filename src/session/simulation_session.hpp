@@ -215,6 +215,12 @@ struct SessionChecks {
   double delivered_force_n{0.0};
   double reference_force_n{0.0};
   bool rendered_force{true};
+  // With a gearbox: the soft start ramped the forces in fully at some point
+  // (max_ramp_scale reached 1). A session that ended first (shorter than
+  // the ramp, or faulted within it) never rendered its profile, whatever it
+  // asked for: it fails rendered_force too.
+  double max_ramp_scale{1.0};
+  bool ramped_in{true};
   // The interlock, with a gearbox: two gears engaged, the plane changed
   // while a gear was engaged, and ticks with a wall penetrated beyond the
   // allowed depth while the device was below its knob-force and joint-torque
@@ -228,7 +234,7 @@ struct SessionChecks {
   std::uint32_t wall_penetration_below_limit{0};
   bool interlock{true};
 
-  bool passed() const noexcept { return rendered_force && interlock; }
+  bool passed() const noexcept { return rendered_force && ramped_in && interlock; }
 };
 
 // Below this the session asked for no force worth judging (a hold in free

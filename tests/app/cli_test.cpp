@@ -235,8 +235,9 @@ TEST(Cli, SimulateUnknownMethodListsAutoAndAutoOnOneAxisResolves) {
   const CliResult bad = run_cli({"simulate", "--method", "bogus", "--duration", "0.1"});
   expect_one_line_error(bad, "--method: unknown stability method 'bogus'");
   EXPECT_NE(bad.err.find("or auto"), std::string::npos) << bad.err;
+  // 0.5 s: past the soft start's ramp, or the session renders nothing and fails its check.
   const CliResult axis = run_cli({"simulate", "--gearbox", "c635", "--engagement-method", "auto",
-                                  "--method", "none", "--duration", "0.1", "--json"});
+                                  "--method", "none", "--duration", "0.5", "--json"});
   ASSERT_EQ(axis.status, 0) << axis.err;
   const nlohmann::json j = nlohmann::json::parse(axis.out);
   EXPECT_EQ(j["stability"]["selection"], "none");
@@ -349,11 +350,17 @@ TEST(Cli, SameSeedGivesByteIdenticalLogsAndAnotherSeedDoesNot) {
   EXPECT_NE(a, slurp(dir / "c.csv"));  // thesis-akd's encoder noise follows the seed
 }
 
+// These runs are about the stop: on a loaded 2-core machine even a SCHED_FIFO
+// thread is held off its CPU past the 10 ms stall limit now and then, and a
+// control_stall latched first would take the stop's place (the stall has
+// tests of its own: drivers_test.cpp, serve_safety_test.cpp), hence
+// --stall-limit 0 in them.
+
 TEST(Cli, SigintStopsWithZeroTorqueAndAFlushedLog) {
   const fs::path log = scratch_dir() / "interrupted.csv";
-  const CliResult r =
-      run_cli({"simulate", "--realtime", "--duration", "30", "--json", "--log", log.string()},
-              /*sigint_after_s=*/0.1, SIGINT, log);
+  const CliResult r = run_cli({"simulate", "--realtime", "--stall-limit", "0", "--duration", "30",
+                               "--json", "--log", log.string()},
+                              /*sigint_after_s=*/0.1, SIGINT, log);
   EXPECT_EQ(r.status, 130) << r.err;
   ASSERT_TRUE(fs::exists(log));
   EXPECT_FALSE(fs::exists(log.string() + ".partial"));
@@ -386,9 +393,9 @@ TEST(Cli, SigtermStopsWithZeroTorqueAFlushedLogAndAFaultDumpThatParses) {
   const fs::path log = scratch_dir() / "terminated.csv";
   const fs::path dump = scratch_dir() / "terminated.csv.fault.csv";
   fs::remove(dump);
-  const CliResult r =
-      run_cli({"simulate", "--realtime", "--duration", "30", "--json", "--log", log.string()},
-              /*sigint_after_s=*/0.1, SIGTERM, log);
+  const CliResult r = run_cli({"simulate", "--realtime", "--stall-limit", "0", "--duration", "30",
+                               "--json", "--log", log.string()},
+                              /*sigint_after_s=*/0.1, SIGTERM, log);
   EXPECT_EQ(r.status, 130) << r.err;
   ASSERT_TRUE(fs::exists(log));
   EXPECT_FALSE(fs::exists(log.string() + ".partial"));
@@ -402,9 +409,9 @@ TEST(Cli, SigtermStopsWithZeroTorqueAFlushedLogAndAFaultDumpThatParses) {
 }
 
 TEST(Cli, FaultDumpNoneWritesNoDump) {
-  const CliResult r =
-      run_cli({"simulate", "--realtime", "--duration", "30", "--json", "--fault-dump", "none"},
-              /*sigint_after_s=*/0.4);
+  const CliResult r = run_cli({"simulate", "--realtime", "--stall-limit", "0", "--duration", "30",
+                               "--json", "--fault-dump", "none"},
+                              /*sigint_after_s=*/0.4);
   EXPECT_EQ(r.status, 130) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["fault_dump"].is_null());

@@ -85,6 +85,24 @@ TEST(SessionChecks, TheDemoSessionPassesItsChecksAndTheJsonCarriesThem) {
   EXPECT_EQ(checks["interlock"]["wall_penetration_below_limit"].get<int>(), 0);
 }
 
+TEST(SessionChecks, AGearboxSessionThatEndsWithinTheSoftStartRenderedNothingAndFails) {
+  SimulationOptions options;
+  options.gearbox = "c635";
+  options.duration_s = 0.002;  // two cycles: the forces never ramp in
+  options.fault_dump_path.clear();
+  const SimulationResult result = run_simulation(options);
+  EXPECT_EQ(result.fault, "none");
+  EXPECT_LT(result.max_knob_force_n, 1.0);
+  EXPECT_FALSE(result.checks.ramped_in);
+  EXPECT_FALSE(result.checks.passed());
+  EXPECT_NE(failed_check_message(result.checks).find("before the soft start"), std::string::npos)
+      << failed_check_message(result.checks);
+  EXPECT_FALSE(to_json(result)["checks"]["rendered_force"]["passed"].get<bool>());
+
+  options.duration_s = 1.0;  // long enough for the 0.3 s ramp
+  EXPECT_TRUE(run_simulation(options).checks.ramped_in);
+}
+
 TEST(SessionChecks, TheWeakerPresetOverpoweredAtItsLimitIsNotAFailedInterlock) {
   // thesis-dc gives 42 N per axis: a brisk shift pushes through C635's walls
   // and end stops, always with the device at its force limit.
