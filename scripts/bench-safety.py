@@ -112,7 +112,12 @@ def bench_stop(work):
 
 def bench_stall(work):
     detection, held = [], []
-    for i in range(RUNS):
+    earlier = 0  # runs with a stall of their own before the SIGSTOP (machine load)
+    i = 0
+    while len(detection) < RUNS:
+        if earlier > RUNS:
+            sys.exit("bench-safety: the machine stalls serve by itself too often to measure")
+        i += 1
         proc, _, summary = start_serve(work, f"stall-{i}")
         time.sleep(1.0)
         proc.send_signal(signal.SIGSTOP)
@@ -126,9 +131,15 @@ def bench_stall(work):
             s = json.load(f)
         if s["fault"] != "control_stall" or s["first_stall_detected_monotonic_ns"] == 0:
             sys.exit(f"bench-safety: run {i}: no stall latched (fault {s['fault']})")
+        if s["first_stall_detected_monotonic_ns"] < resumed_ns:
+            earlier += 1  # its first stall is not the one this run made: run again
+            continue
         detection.append((s["first_stall_detected_monotonic_ns"] - resumed_ns) * 1e-9)
         held.append(s["timing"]["longest_stall_s"])
     print(f"stall: the process stopped for {STALL_MS} ms (SIGSTOP, SIGCONT):")
+    if earlier:
+        print(f"  ({earlier} more runs latched a stall of the machine's own before the SIGSTOP "
+              "and were run again)")
     summarize("SIGCONT to control_stall latched (zero torque)", detection, "ms", 1e3)
     summarize("command held (the stall as the thread measured it)", held, "ms", 1e3)
 
