@@ -6,11 +6,15 @@
 # (SCHED_FIFO PRIORITY when the process may, the control thread alone on
 # CONTROL_CPU, its summary in $work/NAME.json, token "bench") and waits for
 # its address line; sets serve_pid and serve_url. Ends the script when serve
-# does not start.
+# does not start. These runs measure timing: a stall of the machine shows in
+# the wake-up latency's maximum instead of latching control_stall (which
+# would stop the rendering for the rest of the run), and any fault dump
+# stays in $work.
 start_serve() {
   local name=$1
   "$cli" serve --port 0 --token bench --duration "$duration" --priority "$priority" \
-    --summary-json "$work/$name.json" --cpu "$control_cpu" >"$work/$name.out" 2>"$work/$name.err" &
+    --summary-json "$work/$name.json" --cpu "$control_cpu" --stall-limit 0 \
+    --fault-dump "$work/$name-fault.csv" >"$work/$name.out" 2>"$work/$name.err" &
   serve_pid=$!
   serve_url=""
   for _ in $(seq 200); do
