@@ -10,9 +10,7 @@
 #include <thread>
 #include <vector>
 
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <nlohmann/json.hpp>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -20,6 +18,7 @@
 #include "cli_process.hpp"
 #include "control/fault.hpp"
 #include "io/fault_dump.hpp"
+#include "serve/raw_client.hpp"
 
 namespace gearshift::serve_safety_test {
 namespace {
@@ -45,18 +44,11 @@ int port_of(const std::string& address_line) {
 
 // A client that opens a request and never finishes it.
 int open_stalled_client(int port) {
-  const int sock = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(static_cast<std::uint16_t>(port));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): the sockets API
-  if (::connect(sock, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0) {
-    ::close(sock);
-    return -1;
+  const int sock = serve::testing::connect_loopback(port);
+  if (sock >= 0) {
+    (void)serve::testing::send_all(sock,
+                                   "POST /api/disable HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: ");
   }
-  const std::string start = "POST /api/disable HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: ";
-  (void)::send(sock, start.data(), start.size(), MSG_NOSIGNAL);
   return sock;
 }
 
