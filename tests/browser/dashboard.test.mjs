@@ -424,7 +424,9 @@ describe('gearshift dashboard', () => {
       await waitInPage(page, 'the status line to say so',
         () => document.querySelector('#status')?.textContent.includes('7 points left out'));
     } finally {
-      await page.unroute(pattern);
+      // Waits for a handler still fetching: unrouted under it, its fulfill
+      // would meet a request already handled (an unhandled rejection).
+      await page.unrouteAll({ behavior: 'wait' });
     }
     await waitInPage(page, 'the traces to be drawn again',
       () => Number(document.querySelector('#trace-position')?.dataset.points) > 10);
