@@ -165,13 +165,14 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   if (args.options.max_consecutive_overruns < 0) {
     throw InputError("--overrun-limit", "expected 0 (never) or a positive number of overruns");
   }
+  const std::string fault_dump = args.fault_dump == "none" ? std::string() : args.fault_dump;
   io::CommandFiles files;
   files.named_input(args.options.device);
   files.named_input(args.options.gearbox);
   files.output_file(args.summary_json, "--summary-json");
   // The first fault's dump; later ones are numbered and never replace a
   // file that exists unless --force (LiveOptions::replace_fault_dumps).
-  files.output_file(args.fault_dump == "none" ? std::string() : args.fault_dump, "--fault-dump");
+  files.output_file(fault_dump, "--fault-dump");
   files.check(args.force);
   if (!args.summary_json.empty()) {
     check_writable(args.summary_json);
@@ -183,7 +184,7 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   // The control thread watches the signal flag itself: a stop reaches the
   // motors within a cycle, whatever the other threads are doing.
   args.options.stop_signal = &g_stop_requested;
-  args.options.fault_dump_path = args.fault_dump == "none" ? std::string() : args.fault_dump;
+  args.options.fault_dump_path = fault_dump;
   args.options.replace_fault_dumps = args.force;
   args.options.fault_dump_origin = "serve";
 

@@ -138,18 +138,27 @@ void ControlLoop::record_zero_between_cycles() noexcept {
     // request taken at its start) the cycle's own row records the zero.
     return;
   }
+  TelemetrySample sample = begin_row(last_tick_time_s_ + period_s_);
+  sample.knob_position_m = counters_.last_knob_position_m;
+  counters_.last_commanded_force_n = {};
+  end_row(sample);  // the history is not frozen yet: this row ends it
+}
+
+TelemetrySample ControlLoop::begin_row(double time_s) noexcept {
   TelemetrySample sample{};
   sample.tick = next_row_++;
-  sample.time_s = last_tick_time_s_ + period_s_;
-  last_tick_time_s_ = sample.time_s;
+  sample.time_s = time_s;
+  last_tick_time_s_ = time_s;
   for (std::size_t i = 0; i < device::kAxisCount; ++i) {
     sample.raw_counts[i] = reading_.axes[i].raw_counts;
     sample.joint_angle_rad[i] = reading_.axes[i].angle_rad;
   }
-  sample.knob_position_m = counters_.last_knob_position_m;
+  return sample;
+}
+
+void ControlLoop::end_row(TelemetrySample& sample) noexcept {
   sample.fault = static_cast<std::uint8_t>(fault());
-  counters_.last_commanded_force_n = {};
-  remember(sample);  // the history is not frozen yet: this row ends it
+  remember(sample);
   last_sample_ = sample;
   if (telemetry_ != nullptr && !telemetry_->try_push(sample)) {
     ++counters_.telemetry_dropped;
@@ -298,19 +307,12 @@ void ControlLoop::tick(double time_s) noexcept {
   take_renderer_swap(time_s);
   take_stability_swap();
 
-  TelemetrySample sample{};
-  sample.tick = next_row_++;
-  sample.time_s = time_s;
   ++counters_.ticks;
-  last_tick_time_s_ = time_s;
   ticked_ = true;
 
   // read
   const device::IoResult read_result = device_.read(reading_);
-  for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-    sample.raw_counts[i] = reading_.axes[i].raw_counts;
-    sample.joint_angle_rad[i] = reading_.axes[i].angle_rad;
-  }
+  TelemetrySample sample = begin_row(time_s);
   if (reading_.knob_force_valid) {
     sample.sensor_force_n = reading_.knob_force_n;
     sample.flags |= kFlagSensorValid;
@@ -491,13 +493,7 @@ void ControlLoop::tick(double time_s) noexcept {
       counters_.last_knob_position_m = sample.knob_position_m;
     }
   }
-  sample.fault = static_cast<std::uint8_t>(fault());
-  remember(sample);
-  last_sample_ = sample;
-
-  if (telemetry_ != nullptr && !telemetry_->try_push(sample)) {
-    ++counters_.telemetry_dropped;
-  }
+  end_row(sample);
   in_tick_ = false;
 }
 

@@ -194,6 +194,11 @@ class ControlLoop {
   void latch(FaultCause cause) noexcept;
   // The row for a zero written between cycles (trip(), disable()).
   void record_zero_between_cycles() noexcept;
+  // A telemetry row at time_s with the next row number and the last
+  // reading's counts and angles; end_row() adds the fault and hands it to
+  // the fault history, last_sample() and the telemetry ring.
+  TelemetrySample begin_row(double time_s) noexcept;
+  void end_row(TelemetrySample& sample) noexcept;
   void remember(const TelemetrySample& sample) noexcept;
 
   device::Device& device_;

@@ -1,7 +1,8 @@
 #include "control/stop_signal.hpp"
 
 #include <csignal>
-#include <ctime>
+
+#include "control/clock.hpp"
 
 namespace gearshift::control {
 namespace {
@@ -21,10 +22,8 @@ extern "C" void on_stop_signal(int signal_number) {
     std::signal(signal_number, SIG_DFL);
     return;
   }
-  timespec now{};
-  clock_gettime(CLOCK_MONOTONIC, &now);
-  g_signal_time_ns.store(static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec,
-                         std::memory_order_relaxed);
+  // SteadyClock::now() is one clock_gettime: async-signal-safe.
+  g_signal_time_ns.store(SteadyClock{}.now(), std::memory_order_relaxed);
   g_signal_number.store(signal_number, std::memory_order_relaxed);
   g_flag->store(true, std::memory_order_release);
 }

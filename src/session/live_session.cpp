@@ -384,7 +384,7 @@ struct LiveSession::Impl {
   void dump_new_fault() {
     const control::ControlLoop& loop = rig->loop();
     const std::uint32_t latched = loop.faults_latched();
-    if (latched == faults_handled || fault_dump_path_for(0).empty()) {
+    if (latched == faults_handled || options.fault_dump_path.empty()) {
       return;
     }
     const control::FaultCause cause = loop.fault();

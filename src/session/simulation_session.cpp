@@ -127,7 +127,7 @@ bool wall_gave_way_below_limits(const render::GearboxRenderer& gearbox,
 SessionChecks judge_session(double requested_force_n, double delivered_force_n,
                             double profile_peak_force_n,
                             const render::GearboxViolations* violations,
-                            std::uint32_t wall_penetration_below_limit) {
+                            std::uint32_t wall_penetration_below_limit, double max_ramp_scale) {
   SessionChecks checks;
   checks.requested_force_n = requested_force_n;
   checks.delivered_force_n = delivered_force_n;
@@ -147,6 +147,8 @@ SessionChecks judge_session(double requested_force_n, double delivered_force_n,
     checks.wall_penetration_below_limit = wall_penetration_below_limit;
     checks.interlock = checks.two_gears == 0 && checks.gate_crossing_engaged == 0 &&
                        wall_penetration_below_limit == 0;
+    checks.max_ramp_scale = max_ramp_scale;
+    checks.ramped_in = max_ramp_scale >= 1.0;
   }
   return checks;
 }
@@ -690,14 +692,10 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
     }
     result.violations = rig.gearbox_renderer()->violations();
   }
-  result.checks =
-      judge_session(hook.max_requested_force_n, result.max_knob_force_n,
-                    profile ? profile_peak_force_n(*profile) : 0.0,
-                    profile ? &result.violations : nullptr, hook.wall_penetration_below_limit);
-  if (profile) {
-    result.checks.max_ramp_scale = hook.max_ramp_scale;
-    result.checks.ramped_in = hook.max_ramp_scale >= 1.0;
-  }
+  result.checks = judge_session(hook.max_requested_force_n, result.max_knob_force_n,
+                                profile ? profile_peak_force_n(*profile) : 0.0,
+                                profile ? &result.violations : nullptr,
+                                hook.wall_penetration_below_limit, hook.max_ramp_scale);
   return result;
 }
 
@@ -793,14 +791,13 @@ nlohmann::json to_json(const SessionChecks& c) {
   using nlohmann::json;
   json checks = {{"passed", c.passed()},
                  {"rendered_force",
-                  {{"passed", c.rendered_force},
+                  {{"passed", c.rendered_force && c.ramped_in},
                    {"requested_n", c.requested_force_n},
                    {"delivered_n", c.delivered_force_n},
                    {"reference_n", c.reference_force_n},
                    {"min_fraction", kMinDeliveredFraction},
                    {"ramped_in", c.ramped_in},
                    {"max_ramp_scale", c.max_ramp_scale}}}};
-  checks["rendered_force"]["passed"] = c.rendered_force && c.ramped_in;
   checks["interlock"] = c.has_gearbox
                             ? json{{"passed", c.interlock},
                                    {"two_gears", c.two_gears},

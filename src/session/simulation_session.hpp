@@ -253,11 +253,13 @@ bool wall_gave_way_below_limits(const render::GearboxRenderer& gearbox,
                                 const control::TelemetrySample& sample) noexcept;
 
 // The checks from the run's figures (`profile_peak_force_n` <= 0 without a
-// gearbox). Pure: the session and the tests share it.
+// gearbox; `max_ramp_scale`, how far the soft start got, is judged with a
+// gearbox only). Pure: the session and the tests share it.
 SessionChecks judge_session(double requested_force_n, double delivered_force_n,
                             double profile_peak_force_n,
                             const render::GearboxViolations* violations,
-                            std::uint32_t wall_penetration_below_limit);
+                            std::uint32_t wall_penetration_below_limit,
+                            double max_ramp_scale = 1.0);
 // One line naming the first failed check and its figures, empty when all pass.
 std::string failed_check_message(const SessionChecks& checks);
 
