@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/input_error.hpp"
 #include "core/statistics.hpp"
@@ -476,6 +477,64 @@ Knots pattern_selection_knots(const GearboxProfile& pattern) {
 
 Curve make_curve(const Knots& knots, const GearboxProfile& pattern, const std::string& key) {
   return Curve(knots.x, knots.y, pattern.interpolation, key);
+}
+
+// One profile holds one kind of shift (docs/pipeline.md: static, engine off,
+// or dynamic, engine on). A repetition is dynamic when its ring held the push
+// near the gear's highest synchronization peak. It is static when its ring
+// held far below that, or not at all in a recording without a single dynamic
+// repetition (a static shift may pass the ring without a hold, so within a
+// static recording that alone says nothing). Both kinds in one gear: a
+// warning naming the recordings of each kind, since the branches then average
+// both and the synchronization comes from the dynamic ones only.
+std::optional<std::string> mixed_kinds_warning(const std::vector<GearResult>& gears) {
+  std::vector<std::string> with_dynamic;
+  for (const GearResult& gear : gears) {
+    for (const RepetitionResult& rep : gear.repetitions) {
+      if (rep.used && rep.dynamic &&
+          std::find(with_dynamic.begin(), with_dynamic.end(), rep.recording) ==
+              with_dynamic.end()) {
+        with_dynamic.push_back(rep.recording);
+      }
+    }
+  }
+  std::vector<std::string> dynamic_in;
+  std::vector<std::string> static_in;
+  std::vector<std::string> gears_with_both;
+  const auto add_once = [](std::vector<std::string>& list, const std::string& name) {
+    if (std::find(list.begin(), list.end(), name) == list.end()) {
+      list.push_back(name);
+    }
+  };
+  for (const GearResult& gear : gears) {
+    bool has_dynamic = false;
+    bool has_static = false;
+    for (const RepetitionResult& rep : gear.repetitions) {
+      if (!rep.used) {
+        continue;
+      }
+      const bool in_dynamic_recording =
+          std::find(with_dynamic.begin(), with_dynamic.end(), rep.recording) != with_dynamic.end();
+      if (rep.dynamic) {
+        has_dynamic = true;
+        add_once(dynamic_in, rep.recording);
+      } else if (rep.sync || !in_dynamic_recording) {
+        has_static = true;
+        add_once(static_in, rep.recording);
+      }
+    }
+    if (has_dynamic && has_static) {
+      gears_with_both.push_back(gear.name);
+    }
+  }
+  if (gears_with_both.empty()) {
+    return std::nullopt;
+  }
+  return fmt::format(
+      "static and dynamic shifts mixed: gear(s) {} held at the blocker near their sync peak "
+      "(dynamic) in {} and far below it or not at all (static) in {}; a profile holds one kind, "
+      "so its branches average both: extract each kind on its own",
+      fmt::join(gears_with_both, " "), fmt::join(dynamic_in, ", "), fmt::join(static_in, ", "));
 }
 
 }  // namespace
@@ -958,6 +1017,10 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
     out.pull = fit_branch(pull, base.pull, "pull");
     gear.push_knots = out.push.x().size();
     gear.pull_knots = out.pull.x().size();
+  }
+
+  if (std::optional<std::string> mixed = mixed_kinds_warning(result.gears)) {
+    result.warnings.push_back(*mixed);
   }
 
   // Lane: the pattern's stops mapped to the measured planes, widened to

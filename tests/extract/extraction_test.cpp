@@ -87,6 +87,10 @@ void expect_recovers_truth(const std::string& box, std::uint64_t seed) {
     EXPECT_NEAR(*gear.sync_impulse_n_s, impulse, kSyncRelativeTolerance * impulse);
   }
   EXPECT_TRUE(result.crossgate_measured);
+  // No warning, although the file holds static and dynamic repetitions: its
+  // static ones pass the ring without a hold, which within a recording that
+  // has dynamic ones does not tell a static shift (extract::mixed kinds are
+  // recognised from holds far below the sync peak, or from whole recordings).
   EXPECT_TRUE(result.warnings.empty()) << result.warnings.front();
 }
 

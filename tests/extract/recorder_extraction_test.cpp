@@ -203,6 +203,9 @@ TEST(ExtractionOnRecorder, DynamicShiftsGiveEveryGearAnImpulseTimedRingAndStatic
   for (const gearbox::GearProfile& gear : statics.profile.gears) {
     EXPECT_EQ(gear.sync_impulse_n_s, 0.0) << "gear " << gear.name;
   }
+  // One kind each: nothing to warn about (the mixed case is below).
+  EXPECT_TRUE(dynamic.warnings.empty()) << dynamic.warnings.front();
+  EXPECT_TRUE(statics.warnings.empty()) << statics.warnings.front();
 }
 
 // Validated against its own dynamic recording, the profile whose ring lets
@@ -266,7 +269,8 @@ TEST(ExtractionOnRecorder, RenderedGateHoldsTheSelectionSpringTheRecordedHandHel
 }
 
 // The shipped recordings extract to a complete profile with every gear
-// measured and synchronization found in the dynamic file only.
+// measured and synchronization found in the dynamic file only, and a warning
+// that the two kinds of shift were mixed.
 TEST(ExtractionOnRecorder, ShippedRecordingsGiveAProfileWithEveryGearMeasured) {
   for (const std::string box : {"c635", "c514"}) {
     SCOPED_TRACE(box);
@@ -292,6 +296,12 @@ TEST(ExtractionOnRecorder, ShippedRecordingsGiveAProfileWithEveryGearMeasured) {
     EXPECT_TRUE(result.crossgate_measured);
     EXPECT_NO_THROW(
         io::parse_gearbox_profile(io::format_gearbox_profile(result.profile), box + ".toml"));
+    // Static and dynamic shifts in one extraction: one warning, naming both files.
+    ASSERT_EQ(result.warnings.size(), 1u);
+    const std::string& warning = result.warnings.front();
+    EXPECT_NE(warning.find("static and dynamic shifts mixed"), std::string::npos) << warning;
+    EXPECT_NE(warning.find(box + "-static.csv"), std::string::npos) << warning;
+    EXPECT_NE(warning.find(box + "-dynamic.csv"), std::string::npos) << warning;
   }
 }
 
