@@ -68,6 +68,12 @@ constexpr KeyRange kModelRanges[] = {
     {"engagement.neutral_detent_half_width_m", kFeature},
     {"engagement.friction_n", kForce},
     {"engagement.friction_stiffness_n_per_m", {.min = 0.0, .max = 1e7, .unit = "N/m"}},
+    {"engagement.static_friction_n", kForce},
+    // Stribeck velocities of lubricated steel and polymer bushings: 1-50 mm/s.
+    {"engagement.stribeck_velocity_m_s", {.min = 0.0, .max = 1.0, .unit = "m/s"}},
+    {"selection.static_friction_n", kForce},
+    {"selection.stribeck_velocity_m_s", {.min = 0.0, .max = 1.0, .unit = "m/s"}},
+    {"selection.spring_release_depth_m", kFeature},
     {"engagement.damping_n_s_per_m", kDamping},
     {"engagement.strut_force_n", kForce},
     {"engagement.strut_ramp_m", kSmall},
@@ -117,6 +123,20 @@ constexpr KeyRange kModelRanges[] = {
     {"reverse_inhibitor.ramp_m", kSmall},
 };
 
+// The optional Stribeck keys of one axis; the breakaway may not be below the
+// sliding friction.
+physics::FrictionLaw read_friction_law(const Section& s, double friction_n) {
+  physics::FrictionLaw law;
+  law.static_friction_n = s.number_or("static_friction_n", 0.0);
+  law.stribeck_velocity_m_s = s.number_or("stribeck_velocity_m_s", 0.0);
+  if (law.static_friction_n > 0.0 && law.static_friction_n < friction_n) {
+    s.fail("static_friction_n",
+           fmt::format("expected a breakaway of at least friction_n ({} N), got {} N",
+                       number_text(friction_n), number_text(law.static_friction_n)));
+  }
+  return law;
+}
+
 SynchronizerParams read_synchronizer(const Section& root) {
   const Section s = root.child("synchronizer", "cone synchronizer constants",
                                {"cone_friction", "cone_half_angle_deg", "lever_ratio",
@@ -144,18 +164,45 @@ SynchronizerParams read_synchronizer(const Section& root) {
 }
 
 EngagementParams read_engagement(const Section& root) {
-  const Section s = root.child(
-      "engagement", "features common to every gate",
-      {"neutral_detent_peak_n", "neutral_detent_half_width_m", "friction_n", "damping_n_s_per_m",
-       "strut_force_n", "strut_ramp_m", "strut_release_m", "dog_stiffness_n_per_m",
-       "dog_damping_n_s_per_m", "dog_slip_force_n", "dog_chamfer_depth_m", "pull_in_force_n",
-       "pull_in_length_m", "in_gear_detent_width_m", "end_stop_stiffness_n_per_m",
-       "end_stop_damping_n_s_per_m", "friction_stiffness_n_per_m"});
+  const Section s = root.child("engagement", "features common to every gate",
+                               {"neutral_detent_peak_n",
+                                "neutral_detent_half_width_m",
+                                "friction_n",
+                                "damping_n_s_per_m",
+                                "strut_force_n",
+                                "strut_ramp_m",
+                                "strut_release_m",
+                                "dog_stiffness_n_per_m",
+                                "dog_damping_n_s_per_m",
+                                "dog_slip_force_n",
+                                "dog_chamfer_depth_m",
+                                "pull_in_force_n",
+                                "pull_in_length_m",
+                                "in_gear_detent_width_m",
+                                "end_stop_stiffness_n_per_m",
+                                "end_stop_damping_n_s_per_m",
+                                "friction_stiffness_n_per_m",
+                                "neutral_detent",
+                                "static_friction_n",
+                                "stribeck_velocity_m_s"});
   EngagementParams p;
+  const std::string detent =
+      s.string("neutral_detent", false, "where the neutral detent sits: centre or lane-edge");
+  if (detent == "lane-edge") {
+    p.neutral_detent = physics::NeutralDetent::LaneEdge;
+  } else if (!detent.empty() && detent != "centre") {
+    s.fail("neutral_detent", "expected \"centre\" or \"lane-edge\", got " + in_quotes(detent));
+  }
   p.neutral_detent_peak_n = s.number("neutral_detent_peak_n");
   p.neutral_detent_half_width_m = s.number("neutral_detent_half_width_m");
   p.friction_n = s.number("friction_n");
   p.friction_stiffness_n_per_m = s.number_or("friction_stiffness_n_per_m", 0.0);
+  p.friction_law = read_friction_law(s, p.friction_n);
+  if (p.friction_stiffness_n_per_m > 0.0 && p.friction_law.stribeck_velocity_m_s > 0.0) {
+    s.fail("stribeck_velocity_m_s",
+           "expected either presliding friction (friction_stiffness_n_per_m) or a Stribeck "
+           "velocity, not both");
+  }
   p.damping_n_s_per_m = s.number("damping_n_s_per_m");
   p.strut_force_n = s.number("strut_force_n");
   p.strut_ramp_m = s.number("strut_ramp_m");
@@ -182,6 +229,9 @@ SelectionParams read_selection(const Section& s, std::string& rest_plane_name) {
   SelectionParams p;
   rest_plane_name = s.string("rest_plane", true, "name of the plane the knob rests on");
   p.friction_n = s.number("friction_n");
+  p.friction_law = read_friction_law(s, p.friction_n);
+  p.springs_in_gates = s.boolean_or("springs_in_gates", true);
+  p.spring_release_depth_m = s.number_or("spring_release_depth_m", p.spring_release_depth_m);
   p.damping_n_s_per_m = s.number("damping_n_s_per_m");
   p.bias_preload_n = s.number("bias_preload_n");
   p.bias_rate_n_per_m = s.number("bias_rate_n_per_m");
@@ -365,18 +415,38 @@ GearboxModelParams parse(const toml::table& document, const std::string& origin)
   model.knob_mass_kg = knob.number("mass_kg");
   model.synchronizer = read_synchronizer(root);
   model.engagement = read_engagement(root);
-  const Section selection =
-      root.child("selection", "the selection axis",
-                 {"rest_plane", "friction_n", "damping_n_s_per_m", "bias_preload_n",
-                  "bias_rate_n_per_m", "neutral_play_m", "crossgate_detent_peak_n",
-                  "crossgate_detent_half_width_m", "neutral_lane_half_width_m", "gate_half_width_m",
-                  "gate_funnel_width_m", "gate_funnel_depth_m", "wall_stiffness_n_per_m",
-                  "wall_damping_n_s_per_m", "stop_min_m", "stop_max_m"});
+  const Section selection = root.child("selection", "the selection axis",
+                                       {"rest_plane",
+                                        "friction_n",
+                                        "damping_n_s_per_m",
+                                        "bias_preload_n",
+                                        "bias_rate_n_per_m",
+                                        "neutral_play_m",
+                                        "crossgate_detent_peak_n",
+                                        "crossgate_detent_half_width_m",
+                                        "neutral_lane_half_width_m",
+                                        "gate_half_width_m",
+                                        "gate_funnel_width_m",
+                                        "gate_funnel_depth_m",
+                                        "wall_stiffness_n_per_m",
+                                        "wall_damping_n_s_per_m",
+                                        "stop_min_m",
+                                        "stop_max_m",
+                                        "static_friction_n",
+                                        "stribeck_velocity_m_s",
+                                        "springs_in_gates",
+                                        "spring_release_depth_m"});
   std::string rest_plane;
   model.selection = read_selection(selection, rest_plane);
-  require_above(selection, "neutral_lane_half_width_m", model.selection.neutral_lane_half_width_m,
-                0.5 * model.engagement.neutral_detent_half_width_m,
-                "half of engagement.neutral_detent_half_width_m");
+  if (model.engagement.neutral_detent == physics::NeutralDetent::Centre) {
+    require_above(selection, "neutral_lane_half_width_m", model.selection.neutral_lane_half_width_m,
+                  0.5 * model.engagement.neutral_detent_half_width_m,
+                  "half of engagement.neutral_detent_half_width_m");
+  } else {
+    require_above(selection, "neutral_lane_half_width_m", model.selection.neutral_lane_half_width_m,
+                  2.0 * model.engagement.neutral_detent_half_width_m,
+                  "twice engagement.neutral_detent_half_width_m (the lane-edge ridge)");
+  }
   model.planes = read_planes(root, model.selection);
   model.selection.rest_plane = plane_index(selection, "rest_plane", model.planes, rest_plane);
   if (std::abs(model.planes[model.selection.rest_plane].selection_m) > 1e-12) {

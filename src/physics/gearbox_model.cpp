@@ -44,15 +44,23 @@ double detent_potential_j(double u, double peak_n, double half_width_m) noexcept
   return depth * (1.0 - std::cos(kPi * u / half_width_m));
 }
 
-// One Karnopp friction update of a velocity: Coulomb friction of at most
-// friction_n over dt either stops the axis (stick) or opposes its motion.
-double apply_friction(double velocity_trial, double friction_n, double dt_s,
+// One Karnopp friction update of a velocity: friction of at most the
+// breakaway over dt stops the axis (stick), else the sliding friction at the
+// trial speed (Coulomb, or Stribeck's fall from the breakaway) opposes the
+// motion, never reversing it.
+double apply_friction(double velocity_trial, double friction_n, const FrictionLaw& law, double dt_s,
                       double mass_kg) noexcept {
-  const double stop = friction_n * dt_s / mass_kg;
-  if (std::abs(velocity_trial) <= stop) {
+  const double breakaway_n = law.static_friction_n > 0.0 ? law.static_friction_n : friction_n;
+  if (std::abs(velocity_trial) <= breakaway_n * dt_s / mass_kg) {
     return 0.0;
   }
-  return velocity_trial - sign_of(velocity_trial) * stop;
+  double sliding_n = friction_n;
+  if (law.stribeck_velocity_m_s > 0.0) {
+    const double ratio = velocity_trial / law.stribeck_velocity_m_s;
+    sliding_n += (breakaway_n - friction_n) * std::exp(-ratio * ratio);
+  }
+  const double slowed = velocity_trial - sign_of(velocity_trial) * sliding_n * dt_s / mass_kg;
+  return slowed * velocity_trial > 0.0 ? slowed : 0.0;
 }
 
 void require(bool ok, const std::string& what) {
@@ -134,8 +142,17 @@ GearboxModel::GearboxModel(GearboxModelParams params) : params_(std::move(params
   require(p.selection.rest_plane < p.planes.size(), "rest plane out of range");
   const SelectionParams& sel = p.selection;
   const EngagementParams& eng = p.engagement;
-  require(sel.neutral_lane_half_width_m > eng.neutral_detent_half_width_m * 0.5,
-          "the neutral lane must hold the neutral detent's crest");
+  if (eng.neutral_detent == NeutralDetent::Centre) {
+    require(sel.neutral_lane_half_width_m > eng.neutral_detent_half_width_m * 0.5,
+            "the neutral lane must hold the neutral detent's crest");
+  } else {
+    require(sel.neutral_lane_half_width_m > eng.neutral_detent_half_width_m * 2.0,
+            "the neutral lane must hold the lane-edge ridge");
+  }
+  require(sel.springs_in_gates || sel.spring_release_depth_m > 0.0,
+          "the selection springs' release depth must be positive");
+  require(eng.friction_stiffness_n_per_m == 0.0 || eng.friction_law.stribeck_velocity_m_s == 0.0,
+          "engagement friction is either presliding (Dahl) or Stribeck, not both");
   for (const ModelGear& gear : p.gears) {
     require(gear.plane < p.planes.size(), "gear " + gear.name + ": plane out of range");
     require(gear.direction == 1 || gear.direction == -1, "gear " + gear.name + ": direction");
@@ -312,6 +329,50 @@ double GearboxModel::selection_potential_j(double x) const noexcept {
   return energy;
 }
 
+GearboxModel::SelectorCoordinate GearboxModel::selector_coordinate(Vec2 p) const noexcept {
+  const SelectionParams& sel = params_.selection;
+  const double depth = std::abs(p.y) - sel.neutral_lane_half_width_m;
+  if (sel.springs_in_gates || depth <= 0.0) {
+    return {p.x, 1.0, 0.0};
+  }
+  const double plane_m = params_.planes[nearest_plane(p.x)].selection_m;
+  const double offset = p.x - plane_m;
+  if (std::abs(offset) > sel.gate_half_width_m + sel.gate_funnel_width_m) {
+    return {p.x, 1.0, 0.0};  // against the lane's wall between the gates
+  }
+  if (depth >= sel.spring_release_depth_m) {
+    return {plane_m, 0.0, 0.0};
+  }
+  const double g = 1.0 - depth / sel.spring_release_depth_m;
+  return {plane_m + offset * g, g, -offset * sign_of(p.y) / sel.spring_release_depth_m};
+}
+
+double GearboxModel::ridge_offset_m(double y) const noexcept {
+  // The ridge's crest lies one half width inside the lane's edge.
+  return std::abs(y) - (params_.selection.neutral_lane_half_width_m -
+                        params_.engagement.neutral_detent_half_width_m);
+}
+
+double GearboxModel::neutral_detent_n(double y) const noexcept {
+  const EngagementParams& eng = params_.engagement;
+  const double peak = eng.neutral_detent_peak_n;
+  const double w = eng.neutral_detent_half_width_m;
+  // A ridge is a notch turned over (-detent_n): it resists up to the crest
+  // and pulls in after it.
+  return eng.neutral_detent == NeutralDetent::Centre
+             ? detent_n(y, peak, w)
+             : -sign_of(y) * detent_n(ridge_offset_m(y), peak, w);
+}
+
+double GearboxModel::neutral_detent_potential_j(double y) const noexcept {
+  const EngagementParams& eng = params_.engagement;
+  const double peak = eng.neutral_detent_peak_n;
+  const double w = eng.neutral_detent_half_width_m;
+  return eng.neutral_detent == NeutralDetent::Centre
+             ? detent_potential_j(y, peak, w)
+             : detent_potential_j(w, peak, w) - detent_potential_j(ridge_offset_m(y), peak, w);
+}
+
 double GearboxModel::inhibitor_force_n(double x) const noexcept {
   if (!params_.reverse_inhibitor.present || !inhibitor_armed_) {
     return 0.0;
@@ -390,9 +451,12 @@ Vec2 GearboxModel::wall_force(Vec2 p, Vec2 v, double* potential_j) const noexcep
 }
 
 Vec2 GearboxModel::elastic_force_at(Vec2 position_m) const noexcept {
-  Vec2 force{selection_elastic_n(position_m.x) + inhibitor_force_n(position_m.x),
-             detent_n(position_m.y, params_.engagement.neutral_detent_peak_n,
-                      params_.engagement.neutral_detent_half_width_m)};
+  // Selection springs and detents through the selector's coordinate
+  // (F = -dU(x~)/d(x, y)); the inhibitor acts on the knob's own x.
+  const SelectorCoordinate selector = selector_coordinate(position_m);
+  const double selector_n = selection_elastic_n(selector.x);
+  Vec2 force{selector_n * selector.dx + inhibitor_force_n(position_m.x),
+             selector_n * selector.dy + neutral_detent_n(position_m.y)};
   const int gear = gear_at(position_m);
   if (gear >= 0) {
     const auto g = static_cast<std::size_t>(gear);
@@ -412,9 +476,8 @@ double GearboxModel::energy_j() const noexcept {
     energy +=
         0.5 * friction_force_n_ * friction_force_n_ / params_.engagement.friction_stiffness_n_per_m;
   }
-  energy += selection_potential_j(p.x) + inhibitor_potential_j(p.x);
-  energy += detent_potential_j(p.y, params_.engagement.neutral_detent_peak_n,
-                               params_.engagement.neutral_detent_half_width_m);
+  energy += selection_potential_j(selector_coordinate(p).x) + inhibitor_potential_j(p.x);
+  energy += neutral_detent_potential_j(p.y);
   wall_force(p, v, &energy);
   if (active_gear_ >= 0) {
     const auto g = static_cast<std::size_t>(active_gear_);
@@ -488,10 +551,11 @@ void GearboxModel::step(Vec2 operator_force_n, double dt_s) noexcept {
   if (presliding_friction) {
     total.y -= friction_force_n_;
   }
-  velocity_m_s_ = {apply_friction(v.x + dt_s * total.x / mass, sel.friction_n, dt_s, mass),
-                   presliding_friction
-                       ? v.y + dt_s * total.y / mass
-                       : apply_friction(v.y + dt_s * total.y / mass, eng.friction_n, dt_s, mass)};
+  velocity_m_s_ = {
+      apply_friction(v.x + dt_s * total.x / mass, sel.friction_n, sel.friction_law, dt_s, mass),
+      presliding_friction ? v.y + dt_s * total.y / mass
+                          : apply_friction(v.y + dt_s * total.y / mass, eng.friction_n,
+                                           eng.friction_law, dt_s, mass)};
   position_m_ = p + velocity_m_s_ * dt_s;
   time_s_ += dt_s;
   if (presliding_friction && eng.friction_n > 0.0) {

@@ -60,11 +60,31 @@ struct SynchronizerParams {
   double index_travel_m{0.0008};
 };
 
+// Where the engagement axis's neutral detent sits, a structural choice of
+// the model family:
+//  - Centre: a ball in a notch of the shift rail, centred on the lane
+//    (force -A sin(pi y / w) for |y| < w: it resists leaving neutral);
+//  - LaneEdge: a ridge along the lane's edge that every gate's entry climbs
+//    over, wherever along the lane the knob meets it (a raised-cosine hill
+//    of half width w whose far foot is the lane edge: it resists entering a
+//    gate up to its crest and pulls in after it).
+enum class NeutralDetent { Centre, LaneEdge };
+
+// Friction of one axis: Coulomb friction_n when sliding, Karnopp stick below
+// the breakaway; with a Stribeck velocity, the sliding friction falls from
+// the breakaway (static_friction_n) toward friction_n as exp(-(v / v_s)^2).
+struct FrictionLaw {
+  double static_friction_n{0.0};      // breakaway; 0: the same as friction_n
+  double stribeck_velocity_m_s{0.0};  // 0: plain Coulomb
+};
+
 // Features of the engagement axis common to every gear, at the knob.
 struct EngagementParams {
+  NeutralDetent neutral_detent{NeutralDetent::Centre};
   double neutral_detent_peak_n{12.0};
   double neutral_detent_half_width_m{0.0055};  // force zero again at +-this
   double friction_n{3.0};                      // linkage Coulomb friction
+  FrictionLaw friction_law;
   // Presliding stiffness of that friction (Dahl's sigma: the slope of the
   // friction force against travel after a reversal, the compliance of
   // cable, seals and bushings before they slip; the force approaches
@@ -89,6 +109,14 @@ struct EngagementParams {
 struct SelectionParams {
   std::size_t rest_plane{0};
   double friction_n{2.0};
+  FrictionLaw friction_law;
+  // false: the bias springs and crossgate detents act on the selector only
+  // in the neutral lane; entering a gate the rail takes the selector over
+  // and their force on the knob fades to zero over spring_release_depth_m
+  // (a potential in the selector's coordinate, which the gate holds at its
+  // plane: x~ = plane + (x - plane) g(depth), g from 1 to 0 over the depth).
+  bool springs_in_gates{true};
+  double spring_release_depth_m{0.003};
   double damping_n_s_per_m{5.0};
   double bias_preload_n{10.0};
   double bias_rate_n_per_m{1000.0};
@@ -245,6 +273,17 @@ class GearboxModel {
   std::size_t nearest_plane(double selection_m) const noexcept;
   double selection_elastic_n(double x) const noexcept;
   double selection_potential_j(double x) const noexcept;
+  // The selector's coordinate x~ at a knob position (x itself unless the
+  // springs let go in the gates) and d(x~)/dx, d(x~)/dy.
+  struct SelectorCoordinate {
+    double x{0.0};
+    double dx{1.0};
+    double dy{0.0};
+  };
+  SelectorCoordinate selector_coordinate(Vec2 p) const noexcept;
+  double ridge_offset_m(double y) const noexcept;  // from the lane-edge ridge's crest
+  double neutral_detent_n(double y) const noexcept;
+  double neutral_detent_potential_j(double y) const noexcept;
   Vec2 wall_force(Vec2 p, Vec2 v, double* potential_j) const noexcept;
   double gear_elastic_n(std::size_t gear, double s) const noexcept;
   double gear_potential_j(std::size_t gear, double s) const noexcept;

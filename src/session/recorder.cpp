@@ -50,6 +50,13 @@ constexpr double kDynamicPushRiseS = 0.06;
 constexpr double kStaticPushN = 20.0;
 constexpr double kStaticPushRiseS = 0.08;
 constexpr double kPushReleaseS = 0.015;
+// Out of a gear, a driver pulls through what holds the knob well short of
+// neutral (a ridge at the lane's edge) with up to this much more, once the
+// knob stands more than kPullThroughLagM short of it (assumption: friction
+// and a centred detent leave a fast pull-out 6 mm short, which the plan's
+// next move takes up, as the shipped C635 and C514 recordings show).
+constexpr double kPullThroughN = 20.0;
+constexpr double kPullThroughLagM = 0.007;
 // The arm's push is force-limited with a velocity limit (reference/
 // gearshift.md 4: "driver = force-limited source (target 40-120 N, rise
 // 30-80 ms) with velocity limit 0.3-1.5 m/s"; Hill's force-velocity
@@ -263,6 +270,11 @@ Vec2 anticipated_force_n(const GearboxModel& model, const sim::ManeuverPlan& pla
   const Vec2 friction_n{params.selection.friction_n * std::tanh(v.x / kFrictionSmoothingM_S),
                         params.engagement.friction_n * std::tanh(v.y / kFrictionSmoothingM_S)};
   Vec2 expected_n = model.elastic_force_at(target.position_m);
+  // Across the gate, the force the knob meets where it is along the stroke:
+  // a box whose selection springs let go in the gates pushes sideways only
+  // once the knob is back in the lane, however far ahead the plan is (the
+  // same value wherever the springs act along the whole stroke).
+  expected_n.x = model.elastic_force_at({target.position_m.x, knob_m.y}).x;
   const double inhibitor_planned_n = model.reverse_inhibitor_force_n(target.position_m.x);
   const double inhibitor_felt_n = model.reverse_inhibitor_force_n(knob_m.x);
   if (std::abs(inhibitor_felt_n) > std::abs(inhibitor_planned_n)) {
@@ -519,6 +531,15 @@ RecordResult record(const GearboxModelParams& params, const std::string& model_o
             if (trial.start_s < 0.0) {
               trial.start_s = model.time_s();
             }
+          }
+          // Out of the gear, but held short of neutral along the stroke:
+          // pull through, as into the gear (never met by a box whose lane
+          // holds no such ridge: the knob then follows the plan).
+          if (info.phase != Phase::PushIn && info.phase != Phase::HoldIn &&
+              std::abs(to_target.y) > kPullThroughLagM && std::abs(target.position_m.y) < 1e-9) {
+            toward = {0.0, to_target.y > 0.0 ? 1.0 : -1.0};
+            push_target_n = kPullThroughN;
+            push_rise_s = kStaticPushRiseS;
           }
           // Back in neutral after the pull-out: the engagement is over.
           if (info.phase == Phase::Idle && trial.start_s >= 0.0 && trial.end_s < 0.0 &&

@@ -53,7 +53,7 @@ std::string edited_c635(const std::string& from, const std::string& to) {
 }
 
 TEST(GearboxModelLoader, ShippedModelsMatchTheirGearboxPatterns) {
-  for (const std::string name : {"c635", "c514"}) {
+  for (const std::string name : {"c635", "c514", "rd6"}) {
     const physics::GearboxModelParams model = load_gearbox_model(name);
     const gearbox::GearboxProfile profile = load_gearbox_profile(model.gearbox);
     EXPECT_EQ(model.gearbox, name);
@@ -129,6 +129,43 @@ TEST(GearboxModelLoader, FrictionStiffnessIsOptionalAndNeverNegative) {
       << message;
 }
 
+TEST(GearboxModelLoader, SecondFamilyKeysAreReadAndCheckedAtTheirKeys) {
+  const physics::GearboxModelParams rd6 = load_gearbox_model("rd6");
+  EXPECT_EQ(rd6.engagement.neutral_detent, physics::NeutralDetent::LaneEdge);
+  EXPECT_FALSE(rd6.selection.springs_in_gates);
+  EXPECT_GT(rd6.engagement.friction_law.static_friction_n, rd6.engagement.friction_n);
+  EXPECT_GT(rd6.selection.friction_law.stribeck_velocity_m_s, 0.0);
+  // The first family's files leave them out: centre detent, springs everywhere, Coulomb.
+  const physics::GearboxModelParams c635 = parse_gearbox_model(shipped_text("c635"), "x.toml");
+  EXPECT_EQ(c635.engagement.neutral_detent, physics::NeutralDetent::Centre);
+  EXPECT_TRUE(c635.selection.springs_in_gates);
+  EXPECT_EQ(c635.engagement.friction_law.stribeck_velocity_m_s, 0.0);
+
+  const std::string friction = "friction_n = 3.0 ";
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"neutral_detent = \"middle\"\n" + friction,
+       "x.toml: engagement.neutral_detent: expected \"centre\" or \"lane-edge\", got \"middle\""},
+      {"static_friction_n = 2.0\n" + friction,
+       "x.toml: engagement.static_friction_n: expected a breakaway of at least friction_n (3 N), "
+       "got 2 N"},
+      {"friction_stiffness_n_per_m = 10000.0\nstribeck_velocity_m_s = 0.01\n" + friction,
+       "x.toml: engagement.stribeck_velocity_m_s: expected either presliding friction"},
+      {"stribeck_velocity_m_s = -0.01\n" + friction, "x.toml: engagement.stribeck_velocity_m_s"},
+  };
+  for (const auto& [insert, expected] : bad) {
+    const std::string message =
+        error_of([&] { parse_gearbox_model(edited_c635(friction, insert), "x.toml"); });
+    EXPECT_NE(message.find(expected), std::string::npos) << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+  const std::string lane = "neutral_lane_half_width_m = 0.008";
+  const std::string message = error_of(
+      [&] { parse_gearbox_model(edited_c635(lane, "springs_in_gates = 1\n" + lane), "x.toml"); });
+  EXPECT_NE(message.find("x.toml: selection.springs_in_gates: expected true or false"),
+            std::string::npos)
+      << message;
+}
+
 TEST(GearboxModelLoader, TypoIsAnUnknownKeyWithASuggestion) {
   const std::string text = edited_c635("cone_friction = 0.1", "cone_frction = 0.1");
   const std::string message = error_of([&] { parse_gearbox_model(text, "x.toml"); });
@@ -175,7 +212,7 @@ TEST(GearboxModelLoader, SyntaxErrorNamesLineAndColumn) {
 TEST(GearboxModelLoader, UnknownBareNameListsTheShippedModels) {
   const std::string message = error_of([] { load_gearbox_model("no-such-box"); });
   EXPECT_NE(message.find("--model: unknown gearbox model 'no-such-box': expected one of c514, "
-                         "c635 or a path to a .toml file"),
+                         "c635, rd6 or a path to a .toml file"),
             std::string::npos)
       << message;
 }
@@ -184,7 +221,7 @@ TEST(GearboxModelLoader, BareNameLoadsTheEmbeddedModelFromAnyDirectory) {
   const physics::GearboxModelParams model = load_gearbox_model("c514");
   EXPECT_EQ(model.name, "C514");
   EXPECT_EQ(model.origin, "data/models/c514.toml");
-  EXPECT_EQ(embedded_gearbox_model_names(), (std::vector<std::string>{"c514", "c635"}));
+  EXPECT_EQ(embedded_gearbox_model_names(), (std::vector<std::string>{"c514", "c635", "rd6"}));
 }
 
 TEST(GearboxModelLoader, MissingFileNamesThePath) {

@@ -62,19 +62,10 @@ Vec2 servo(const GearboxModel& model, Vec2 target_m) {
   return (target_m - model.position_m()) * kKp - model.velocity_m_s() * kKd;
 }
 
-TEST(GearboxModel, StoredEnergyNeverGrowsWithoutAnOperator) {
-  // Released from strained states (bias spring, neutral detent, crossgate
-  // detent, gate wall, end stop, in-gear detent), the mechanism may only
-  // lose energy. Semi-implicit Euler's energy error is bounded by about
-  // omega * dt of the oscillating energy (~2 % for the stiffest contact).
-  const GearboxModelParams params = test_box();
-  const ModelGear& third = params.gears[kThird];
-  const std::vector<Vec2> starts = {{-0.015, 0.0},
-                                    {0.0, 0.003},
-                                    {-0.0215, 0.0},
-                                    {0.002, 0.04},
-                                    {0.0, third.end_stop_m + 0.002},
-                                    {0.0, third.engaged_m - 0.005}};
+// Released from each strained state without an operator, the mechanism may
+// only lose energy. Semi-implicit Euler's energy error is bounded by about
+// omega * dt of the oscillating energy (~2 % for the stiffest contact).
+void expect_energy_never_grows(const GearboxModelParams& params, const std::vector<Vec2>& starts) {
   for (const Vec2 start : starts) {
     GearboxModel model(params);
     model.set_attached_mass_kg(kHandMassKg);
@@ -90,6 +81,50 @@ TEST(GearboxModel, StoredEnergyNeverGrowsWithoutAnOperator) {
   }
 }
 
+TEST(GearboxModel, StoredEnergyNeverGrowsWithoutAnOperator) {
+  // Released from strained states (bias spring, neutral detent, crossgate
+  // detent, gate wall, end stop, in-gear detent), the mechanism may only
+  // lose energy. Semi-implicit Euler's energy error is bounded by about
+  // omega * dt of the oscillating energy (~2 % for the stiffest contact).
+  const GearboxModelParams params = test_box();
+  const ModelGear& third = params.gears[kThird];
+  expect_energy_never_grows(params, {{-0.015, 0.0},
+                                     {0.0, 0.003},
+                                     {-0.0215, 0.0},
+                                     {0.002, 0.04},
+                                     {0.0, third.end_stop_m + 0.002},
+                                     {0.0, third.engaged_m - 0.005}});
+}
+
+// A servo takes the knob through `path` from rest in neutral (1st armed for a
+// dynamic synchronization, teeth tip to tip): the operator's work, the least
+// over time of that work less the energy stored since the start (never below
+// zero for a passive mechanism), and where the knob ends.
+struct ShiftCycle {
+  double work_j{0.0};
+  double worst_j{0.0};
+  Vec2 end_m{};
+};
+
+ShiftCycle run_shift_cycle(const GearboxModelParams& params, const std::vector<Vec2>& path) {
+  GearboxModel model(params);
+  model.set_attached_mass_kg(kHandMassKg);
+  model.reset({});
+  model.arm_gear(0, 80.0, 1.0);
+  const double initial = model.energy_j();
+  ShiftCycle cycle;
+  for (const Vec2 target : path) {
+    run(
+        model, 16000, [&](const GearboxModel& m) { return servo(m, target); },
+        [&](const GearboxModel& m, Vec2 f) {
+          cycle.work_j += dot(f, m.velocity_m_s()) * kDt;
+          cycle.worst_j = std::min(cycle.worst_j, cycle.work_j - (m.energy_j() - initial));
+        });
+  }
+  cycle.end_m = model.position_m();
+  return cycle;
+}
+
 TEST(GearboxModel, ClosedShiftCycleAbsorbsTheOperatorsWork) {
   // Rest plane neutral -> 1st (across the 1-2 gate, through a dynamic sync,
   // the dog teeth, the detent, into the end stop) -> neutral -> R (across
@@ -99,28 +134,19 @@ TEST(GearboxModel, ClosedShiftCycleAbsorbsTheOperatorsWork) {
   for (const double friction_stiffness : {0.0, 4.0e4}) {
     GearboxModelParams params = test_box();
     params.engagement.friction_stiffness_n_per_m = friction_stiffness;
-    GearboxModel model(params);
-    model.set_attached_mass_kg(kHandMassKg);
-    model.reset({});
-    model.arm_gear(0, 80.0, 1.0);
-    const double initial = model.energy_j();
-    double work_j = 0.0;
-    double worst_j = 0.0;  // min over time of work - (E - E0)
-    const std::vector<Vec2> path = {{-0.02, 0.0}, {-0.02, 0.056}, {-0.02, 0.0}, {0.0, 0.0},
-                                    {-0.04, 0.0}, {-0.04, 0.052}, {-0.04, 0.0}, {0.0, 0.0}};
-    for (const Vec2 target : path) {
-      run(
-          model, 16000, [&](const GearboxModel& m) { return servo(m, target); },
-          [&](const GearboxModel& m, Vec2 f) {
-            work_j += dot(f, m.velocity_m_s()) * kDt;
-            worst_j = std::min(worst_j, work_j - (m.energy_j() - initial));
-          });
-    }
-    EXPECT_GT(work_j, 0.0) << "friction stiffness " << friction_stiffness;
+    const ShiftCycle cycle = run_shift_cycle(params, {{-0.02, 0.0},
+                                                      {-0.02, 0.056},
+                                                      {-0.02, 0.0},
+                                                      {0.0, 0.0},
+                                                      {-0.04, 0.0},
+                                                      {-0.04, 0.052},
+                                                      {-0.04, 0.0},
+                                                      {0.0, 0.0}});
+    EXPECT_GT(cycle.work_j, 0.0) << "friction stiffness " << friction_stiffness;
     // Allowance: the integrator's bounded energy error (~2 % of what the
     // stiffest contact stores, here < 0.02 J).
-    EXPECT_GE(worst_j, -0.02) << "friction stiffness " << friction_stiffness;
-    EXPECT_LT(std::abs(model.position_m().y), 0.001) << "friction stiffness " << friction_stiffness;
+    EXPECT_GE(cycle.worst_j, -0.02) << "friction stiffness " << friction_stiffness;
+    EXPECT_LT(std::abs(cycle.end_m.y), 0.001) << "friction stiffness " << friction_stiffness;
   }
 }
 
@@ -406,6 +432,129 @@ TEST(GearboxModel, RestsAtTheEngagedPositionInGear) {
   const double band = params.engagement.friction_n * params.engagement.in_gear_detent_width_m /
                       params.engagement.pull_in_force_n;
   EXPECT_NEAR(model.position_m().y, gear.engaged_m, band + 1e-4);
+}
+
+// ---- The second model family's structure (data/models/rd6.toml) ----------
+
+// The test box with the rail-detent family's structure: a ridge at the
+// lane's edge instead of a centred notch, selection springs that let go in
+// the gates, Stribeck friction on both axes.
+GearboxModelParams rail_detent_box() {
+  GearboxModelParams p = test_box();
+  p.engagement.neutral_detent = NeutralDetent::LaneEdge;
+  p.engagement.neutral_detent_peak_n = 10.0;
+  p.engagement.neutral_detent_half_width_m = 0.0015;
+  p.engagement.friction_n = 2.5;
+  p.engagement.friction_law = {3.0, 0.005};
+  p.selection.springs_in_gates = false;
+  p.selection.spring_release_depth_m = 0.003;
+  p.selection.friction_n = 1.5;
+  p.selection.friction_law = {2.5, 0.005};
+  return p;
+}
+
+TEST(GearboxModel, LaneEdgeRidgeResistsEnteringAGateUpToItsCrestWhereverAlongTheLane) {
+  const GearboxModelParams params = rail_detent_box();
+  const GearboxModel model(params);
+  const double lane = params.selection.neutral_lane_half_width_m;
+  const double h = params.engagement.neutral_detent_half_width_m;
+  // In a plane and half way between two planes (no gate there): the same.
+  for (const double x : {0.0, -0.01}) {
+    for (const int side : {+1, -1}) {
+      const auto along = [&](double depth) {
+        return side * model.elastic_force_at({x, side * depth}).y;
+      };
+      EXPECT_EQ(along(0.0005), 0.0) << "the lane's middle is flat";
+      EXPECT_EQ(along(lane - 2.0 * h - 0.0002), 0.0) << "before the ridge";
+      // Toward neutral up to the crest, its peak half way up the flank ...
+      EXPECT_NEAR(along(lane - 1.5 * h), -params.engagement.neutral_detent_peak_n, 1e-9);
+      // ... toward the gate beyond it.
+      EXPECT_NEAR(along(lane - 0.5 * h), params.engagement.neutral_detent_peak_n, 1e-9);
+    }
+  }
+  // The first family's notch is centred on the lane instead.
+  const GearboxModel centred(test_box());
+  EXPECT_LT(centred.elastic_force_at({0.0, 0.0025}).y, -10.0);
+}
+
+TEST(GearboxModel, SelectionSpringsLetGoInTheGatesOfTheSecondFamily) {
+  const GearboxModelParams params = rail_detent_box();
+  const GearboxModel model(params);
+  const GearboxModel first(test_box());
+  const double lane = params.selection.neutral_lane_half_width_m;
+  const double plane = params.planes[1].selection_m;  // 1-2, 20 mm from the rest plane
+  const Vec2 in_lane{plane + 0.0005, 0.0};
+  const Vec2 deep_in_gate{plane + 0.0005, lane + params.selection.spring_release_depth_m + 0.004};
+  // In the lane both families pull toward the rest plane alike.
+  EXPECT_GT(model.elastic_force_at(in_lane).x, 20.0);
+  EXPECT_DOUBLE_EQ(model.elastic_force_at(in_lane).x, first.elastic_force_at(in_lane).x);
+  // Deep in the gate: nothing across it in the second family, the bias in the first.
+  EXPECT_EQ(model.elastic_force_at(deep_in_gate).x, 0.0);
+  EXPECT_GT(first.elastic_force_at(deep_in_gate).x, 20.0);
+  // Half way through the release the force is half (linear fade).
+  const Vec2 half{plane + 0.0005, lane + 0.5 * params.selection.spring_release_depth_m};
+  EXPECT_NEAR(model.elastic_force_at(half).x,
+              0.5 * first.elastic_force_at({plane + 0.00025, 0.0}).x, 0.05);
+}
+
+TEST(GearboxModel, SecondFamilyStoresNoEnergyItDidNotGetAndShiftsPassively) {
+  const GearboxModelParams params = rail_detent_box();
+  // Let go on the ridge's flank, in a gate's release zone off its centre,
+  // against a gate wall: the mechanism only loses energy.
+  const double lane = params.selection.neutral_lane_half_width_m;
+  expect_energy_never_grows(params, {Vec2{0.0, lane - 0.002}, Vec2{-0.0195, lane + 0.0015},
+                                     Vec2{0.002, 0.04}, Vec2{-0.015, 0.0}});
+  // Into 1st through the release zone and back, then across to R: the work
+  // put in always covers what is stored.
+  const ShiftCycle cycle = run_shift_cycle(params, {{-0.02, 0.0},
+                                                    {-0.0195, 0.056},
+                                                    {-0.0205, 0.0},
+                                                    {0.0, 0.0},
+                                                    {-0.04, 0.0},
+                                                    {-0.04, 0.052},
+                                                    {-0.04, 0.0},
+                                                    {0.0, 0.0}});
+  EXPECT_GT(cycle.work_j, 0.0);
+  EXPECT_GE(cycle.worst_j, -0.02);
+}
+
+// The knob at rest in 3rd's free travel under a push that rises slowly to
+// `push_n` and is held: its speed after 0.4 s.
+double speed_under_push(const GearboxModelParams& params, double push_n) {
+  GearboxModel model(params);
+  model.set_attached_mass_kg(kHandMassKg);
+  model.reset({0.0, 0.010});
+  model.arm_gear(kThird, 0.0, 0.0);
+  run(model, static_cast<int>(0.4 / kDt), [&](const GearboxModel& m) {
+    return Vec2{0.0, push_n * std::min(1.0, m.time_s() / 0.2)};
+  });
+  return model.velocity_m_s().y;
+}
+
+TEST(GearboxModel, StribeckFrictionHoldsBelowTheBreakawayAndSlidesOnTheLowerSlidingFriction) {
+  const GearboxModelParams params = rail_detent_box();
+  const double sliding = params.engagement.friction_n;
+  const double breakaway = params.engagement.friction_law.static_friction_n;
+  ASSERT_GT(breakaway, sliding + 0.4);
+  // Between the sliding friction and the breakaway: held.
+  EXPECT_EQ(speed_under_push(params, 0.5 * (sliding + breakaway)), 0.0);
+  // Plain Coulomb friction of the same sliding value lets that push slide.
+  GearboxModelParams coulomb = params;
+  coulomb.engagement.friction_law = {};
+  EXPECT_GT(speed_under_push(coulomb, 0.5 * (sliding + breakaway)), 0.01);
+  // Once moving, the friction is the sliding value: a push above the
+  // breakaway accelerates the knob by (push - sliding) / mass, well above
+  // (push - breakaway) / mass (damping 8 N s/m at the end speed included).
+  GearboxModel model(params);
+  model.set_attached_mass_kg(kHandMassKg);
+  model.reset({0.0, 0.010});
+  model.arm_gear(kThird, 0.0, 0.0);
+  const double push = breakaway + 0.5;
+  run(model, static_cast<int>(0.05 / kDt), [&](const GearboxModel&) { return Vec2{0.0, push}; });
+  const double v = model.velocity_m_s().y;
+  const double mass = model.moving_mass_kg();
+  const double damping = params.engagement.damping_n_s_per_m * v;
+  EXPECT_NEAR(v / 0.05, (push - sliding - 0.5 * damping) / mass, 0.15 * (push - sliding) / mass);
 }
 
 }  // namespace
