@@ -42,8 +42,8 @@ TEST_F(RigCli, BadArgumentsExitTwoWithOneLineNamingTheOptionBeforeTheInterfaceIs
        "gearshift: error: --grip: unknown grip 'steel': expected one of fingertip, relaxed, "
        "firm, co-contracted\n"},
       {{"--gearbox", "c999"},
-       "gearshift: error: --gearbox: unknown gearbox 'c999': expected one of c510, c514, c635 "
-       "or a path to a .toml file\n"},
+       "gearshift: error: --gearbox: unknown gearbox 'c999': expected one of c510, c514, c635, "
+       "rd6 or a path to a .toml file\n"},
   };
   for (const auto& [options, message] : cases) {
     std::vector<std::string> args{"rig", "nope0"};

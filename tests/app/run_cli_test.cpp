@@ -42,8 +42,8 @@ TEST_F(RunCli, BadArgumentsExitTwoWithOneLineNamingTheOptionBeforeTheBusIsOpened
        "gearshift: error: --communication-timeout: expected a time in [0.002, 1] s (two "
        "periods at 1000 Hz up to 1 s), got 0.0001\n"},
       {{"--gearbox", "c999"},
-       "gearshift: error: --gearbox: unknown gearbox 'c999': expected one of c510, c514, c635 "
-       "or a path to a .toml file\n"},
+       "gearshift: error: --gearbox: unknown gearbox 'c999': expected one of c510, c514, c635, "
+       "rd6 or a path to a .toml file\n"},
   };
   for (const auto& [options, message] : cases) {
     std::vector<std::string> args{"run"};

@@ -112,6 +112,13 @@ TEST(ExtractionOnRecorder, RecoversGatesEngagedPositionsAndSyncOfEveryC514Gear) 
   expect_recovers_the_model("c514");
 }
 
+// The second model family (data/models/rd6.toml): a ridge at the lane's edge
+// for a neutral detent, no selection springs in the gates, Stribeck
+// friction, a softer blocker, R far left and rear at 23 mm pitch.
+TEST(ExtractionOnRecorder, RecoversGatesEngagedPositionsAndSyncOfEveryGearOfTheSecondFamily) {
+  expect_recovers_the_model("rd6");
+}
+
 // Dynamic shifts of the c635 model into gear 1, with the recorder's noise.
 session::RecorderOptions c635_dynamic_shifts_to_first(int repetitions) {
   session::RecorderOptions options;

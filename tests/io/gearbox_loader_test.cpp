@@ -43,7 +43,8 @@ constexpr double kMinSyncPeakN = 25.0;
 constexpr double kMaxSyncPeakN = 150.0;
 constexpr double kMaxShippedForceN = 120.0;
 
-const std::vector<std::string> kShipped = {"c510", "c514", "c635"};
+// The thesis's three boxes and the second model family's RD6 (data/models/rd6.toml).
+const std::vector<std::string> kShipped = {"c510", "c514", "c635", "rd6"};
 
 GearboxProfile load(const std::string& name) { return load_gearbox_profile(name); }
 
@@ -67,7 +68,7 @@ double smallest_pitch(const GearboxProfile& profile) {
   return pitch;
 }
 
-TEST(GearboxLoader, ShipsTheThreeThesisGearboxes) {
+TEST(GearboxLoader, ShipsTheThreeThesisGearboxesAndTheSecondFamilysRd6) {
   EXPECT_EQ(embedded_gearbox_names(), kShipped);
   EXPECT_EQ(kDefaultGearbox, "c635");
   for (const std::string& name : kShipped) {
@@ -100,6 +101,7 @@ TEST(GearboxLoader, ShippedGearboxesHaveTheirGearsByName) {
       {"c510", {"1", "2", "3", "4", "5", "R"}},
       {"c514", {"1", "2", "3", "4", "5", "R"}},
       {"c635", {"1", "2", "3", "4", "5", "6", "R"}},
+      {"rd6", {"1", "2", "3", "4", "5", "6", "R"}},
   };
   for (const auto& [name, gears] : expected) {
     const GearboxProfile profile = load(name);
@@ -561,7 +563,7 @@ TEST(GearboxLoader, SyntaxErrorNamesTheLine) {
 
 TEST(GearboxLoader, UnknownEmbeddedNameListsTheValidOnes) {
   expect_error_at([] { load_gearbox_profile("c999"); }, "gearbox: unknown gearbox 'c999'",
-                  "expected one of c510, c514, c635 or a path to a .toml file");
+                  "expected one of c510, c514, c635, rd6 or a path to a .toml file");
   // The caller names the option that gave the name.
   expect_error_at([] { load_gearbox_profile("c999", "--pattern"); },
                   "--pattern: unknown gearbox 'c999'", "expected one of");
