@@ -58,6 +58,15 @@ constexpr double kMinCrossgateSpanM = 0.01;
 // synchronization (assumption: dynamic repetitions of one gear vary less
 // than 2:1; the recorder's static holds reach ~1/3 of its sync peaks).
 constexpr double kStaticHoldFraction = 0.5;
+// Across a gate: samples from this far past the lane's edge (where the gate
+// has taken the knob over), at least this many over at least this span, fitted
+// with segments of at least 2 mm, at most 6 (assumption: the springs of a box
+// let go over a few millimetres, then the force is flat).
+constexpr double kAcrossFromLaneM = 0.001;
+constexpr std::size_t kMinAcrossSamples = 20;
+constexpr double kMinAcrossSpanM = 0.005;
+constexpr double kAcrossMinSegmentM = 0.002;
+constexpr std::size_t kAcrossMaxSegments = 6;
 // Bins with fewer samples are left out of a fit.
 constexpr std::size_t kMinSamplesPerBin = 2;
 // The force of a synchronization plateau is fitted over time with at most
@@ -810,7 +819,9 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
     profile.planes[p].selection_m = result.planes[p].selection_m;
   }
 
-  // Per gear: engaged position, synchronization, branches.
+  // Per gear: engaged position, synchronization, branches, and the samples
+  // across its gate (fitted once the lane's curve is known, below).
+  std::vector<Knots> across_samples(pattern.gears.size());
   const double fit_share = 0.5;
   for (std::size_t g = 0; g < pattern.gears.size(); ++g) {
     const GearProfile& base = pattern.gears[g];
@@ -878,6 +889,20 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
         branch.s.push_back(d * rec.engagement_m[i]);
         branch.force.push_back(d * rec.force_engagement_n[i] - base.damping_n_s_per_m * v);
       };
+      // Across the gate: the force along selection where the knob is in this
+      // gear's gate past the lane's edge, less the selection damping the
+      // renderer adds back.
+      const double plane_m = result.planes[base.plane].selection_m;
+      for (std::size_t i = x.begin; i < x.end; ++i) {
+        const double s_i = d * rec.engagement_m[i];
+        if (s_i > profile.grid.neutral_lane_half_width_m + kAcrossFromLaneM &&
+            std::abs(rec.selection_m[i] - plane_m) <= profile.grid.gate_half_width_m) {
+          across_samples[g].x.push_back(s_i);
+          across_samples[g].y.push_back(rec.force_selection_n[i] -
+                                        pattern.selection.damping_n_s_per_m *
+                                            seg.selection_velocity_m_s[i]);
+        }
+      }
       // A branch holds the samples moving its way: a bounce back toward the
       // gear on the way out (or the reverse) is neither push nor pull.
       const double still = seg_options.plateau_speed_m_per_s;
@@ -1060,6 +1085,40 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
   }
   const Knots lane = extend_with(measured_lane, pattern_lane, grid.selection_min_m,
                                  grid.selection_max_m, 0.5 * options.selection_min_segment_m);
+
+  // Across each gate (format version 2): what the hand held sideways there,
+  // from the lane's curve at the plane at the lane's edge (no step where the
+  // gate takes over) to the end stop. A box whose selection springs let go
+  // in the gates gives about zero; one whose springs act there, their force.
+  for (std::size_t g = 0; g < profile.gears.size(); ++g) {
+    GearProfile& out = profile.gears[g];
+    const Knots& samples = across_samples[g];
+    if (samples.x.size() < kMinAcrossSamples) {
+      continue;
+    }
+    const auto [lo, hi] = std::minmax_element(samples.x.begin(), samples.x.end());
+    if (*hi - *lo < kMinAcrossSpanM) {
+      continue;
+    }
+    const double lane_edge = profile.grid.neutral_lane_half_width_m;
+    const Knots measured =
+        fit_knots(samples, kAcrossMinSegmentM, kAcrossMaxSegments, options.branch_max_candidates);
+    std::vector<std::pair<double, double>> points{
+        {lane_edge, interpolate(lane, profile.planes[out.plane].selection_m)}};
+    for (std::size_t k = 0; k < measured.x.size(); ++k) {
+      if (measured.x[k] > lane_edge + kAcrossFromLaneM && measured.x[k] < out.end_stop_m) {
+        points.emplace_back(measured.x[k], measured.y[k]);
+      }
+    }
+    points.emplace_back(out.end_stop_m, measured.y.back());
+    out.across =
+        make_curve(clean_knots(std::move(points)), pattern, fmt::format("gears[{}].across", g));
+    ++result.gears_with_across;
+  }
+  // The neutral detents are met wherever the knob reaches the lane's edge
+  // (a ridge along the lane acts between the planes too; a centred notch
+  // acts all along the lane as well).
+  profile.grid.lane_detent = gearbox::LaneDetent::Lane;
 
   gearbox::SelectionProfiles& selection = profile.selection;
   const GearProfile* reverse_gear = pattern.find_gear(kReverseGear);

@@ -137,6 +137,7 @@ struct ExtractionResult {
   bool crossgate_measured{false};  // false: the pattern's selection curves (mapped)
   std::size_t crossgate_knots{0};
   std::size_t reverse_knots{0};
+  std::size_t gears_with_across{0};  // gears whose curve across the gate was measured
   std::size_t samples{0};
   std::vector<std::string> warnings;  // one line each, naming the recording
 };

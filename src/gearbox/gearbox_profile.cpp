@@ -16,6 +16,18 @@ const GearProfile* GearboxProfile::find_gear(std::string_view gear_name) const n
   return nullptr;
 }
 
+int GearboxProfile::format_version() const noexcept {
+  if (grid.lane_detent != LaneDetent::Gate) {
+    return 2;
+  }
+  for (const GearProfile& gear : gears) {
+    if (!gear.across.empty()) {
+      return 2;
+    }
+  }
+  return 1;
+}
+
 const GearProfile* GearboxProfile::gear_in(std::size_t plane, int direction) const noexcept {
   for (const GearProfile& gear : gears) {
     if (gear.plane == plane && gear.direction == direction) {

@@ -48,7 +48,18 @@ struct GearProfile {
   double backlash_m{0.0015};      // selection free play (each side) while engaged
   Curve push;                     // operator force along +s vs s, moving toward the gear
   Curve pull;                     // return branch: moving back toward neutral
+  // Format version 2: the operator force along +selection in this gear's
+  // gate against s (from the lane's edge to the end stop), in place of the
+  // selection springs there. Empty (every version 1 profile): the springs
+  // act in the gate as in the lane (SelectionProfiles::crossgate).
+  Curve across;
 };
+
+// Where a gear's branches below the lane's edge (its neutral detent) act:
+// only in the gate's window (version 1), or all along the lane's edge on the
+// gear's side (version 2, "lane": a detent that is a ridge along the lane,
+// met wherever the knob reaches the edge, from the nearest plane's gear).
+enum class LaneDetent { Gate, Lane };
 
 struct VirtualGrid {
   double neutral_lane_half_width_m{0.006};  // |engagement| below this: in the neutral lane
@@ -60,6 +71,7 @@ struct VirtualGrid {
   double allowed_penetration_m{0.003};  // deeper counts as a violation
   double selection_min_m{-0.06};        // outer lateral stops of the lane
   double selection_max_m{0.06};
+  LaneDetent lane_detent{LaneDetent::Gate};  // version 2: "lane"
 };
 
 struct SelectionProfiles {
@@ -82,6 +94,8 @@ struct GearboxProfile {
   VirtualGrid grid;
   SelectionProfiles selection;
 
+  // The format version the profile needs: 2 if it uses a version 2 feature.
+  int format_version() const noexcept;
   const GearProfile* find_gear(std::string_view name) const noexcept;
   // The gear of `plane` in `direction`, if any.
   const GearProfile* gear_in(std::size_t plane, int direction) const noexcept;

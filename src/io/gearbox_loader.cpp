@@ -38,7 +38,10 @@ using gearbox::Interpolation;
 using gearbox::Plane;
 
 constexpr std::string_view kFormatTag = "gearshift-gearbox";
-constexpr std::int64_t kFormatVersion = 1;
+// Version 2 adds per-gear `across` curves and grid.lane_detent; version 1
+// files load as before (docs/gearbox-format.md).
+constexpr std::int64_t kOldestFormatVersion = 1;
+constexpr std::int64_t kFormatVersion = 2;
 // Crossgate and reverse curves must meet at the boundary within this force,
 // or the knob would feel a step there (docs/gearbox-format.md).
 constexpr double kMaxBoundaryStepN = 0.5;
@@ -145,12 +148,19 @@ struct GridKeys {
   std::string rest_plane;
 };
 
-GridKeys read_grid(const Section& root) {
-  const Section section =
-      root.child("grid", "the virtual grid",
-                 {"neutral_lane_half_width_m", "gate_half_width_m", "plane_hysteresis_m",
-                  "branch_hysteresis_m", "wall_stiffness_n_per_m", "wall_damping_n_s_per_m",
-                  "allowed_penetration_m", "selection_min_m", "selection_max_m", "rest_plane"});
+// A version 2 key in a version 1 file.
+void require_version_2(const Section& section, std::string_view key, std::int64_t version) {
+  if (version < 2) {
+    section.fail(key, "needs format version 2 (the file says version = 1)");
+  }
+}
+
+GridKeys read_grid(const Section& root, std::int64_t version) {
+  const Section section = root.child(
+      "grid", "the virtual grid",
+      {"neutral_lane_half_width_m", "gate_half_width_m", "plane_hysteresis_m",
+       "branch_hysteresis_m", "wall_stiffness_n_per_m", "wall_damping_n_s_per_m",
+       "allowed_penetration_m", "selection_min_m", "selection_max_m", "rest_plane", "lane_detent"});
   GridKeys keys;
   gearbox::VirtualGrid& grid = keys.grid;
   grid.neutral_lane_half_width_m = section.number("neutral_lane_half_width_m");
@@ -168,6 +178,16 @@ GridKeys read_grid(const Section& root) {
                              metres(grid.selection_min_m), metres(grid.selection_max_m)));
   }
   keys.rest_plane = section.string("rest_plane", true, "name of the plane the knob rests on");
+  const std::string lane_detent =
+      section.string("lane_detent", false, "where the neutral detents act: gate or lane");
+  if (!lane_detent.empty()) {
+    require_version_2(section, "lane_detent", version);
+    if (lane_detent == "lane") {
+      grid.lane_detent = gearbox::LaneDetent::Lane;
+    } else if (lane_detent != "gate") {
+      section.fail("lane_detent", "expected \"gate\" or \"lane\", got " + in_quotes(lane_detent));
+    }
+  }
   return keys;
 }
 
@@ -246,7 +266,8 @@ std::size_t find_plane(const Section& section, std::string_view key,
 }
 
 GearProfile read_gear(const Section& section, const std::vector<PlaneEntry>& planes,
-                      const gearbox::VirtualGrid& grid, Interpolation interpolation) {
+                      const gearbox::VirtualGrid& grid, Interpolation interpolation,
+                      std::int64_t version) {
   GearProfile gear;
   gear.name = section.string("name", true, "e.g. \"1\" or \"R\"");
   if (gear.name.empty()) {
@@ -297,23 +318,33 @@ GearProfile read_gear(const Section& section, const std::vector<PlaneEntry>& pla
     require_coverage(curve, knots, 0.0, gear.end_stop_m, "[0, end_stop_m]");
     (branch == "push" ? gear.push : gear.pull) = std::move(knots);
   }
+  if (section.find("across") != nullptr) {
+    require_version_2(section, "across", version);
+    const Section curve = section.child(
+        "across", "operator force along +selection in the gate against s: x_m, force_n",
+        {"x_m", "force_n"});
+    gear.across = read_curve(curve, interpolation);
+    require_coverage(curve, gear.across, grid.neutral_lane_half_width_m, gear.end_stop_m,
+                     "[grid.neutral_lane_half_width_m, end_stop_m]");
+  }
   return gear;
 }
 
 std::vector<GearProfile> read_gears(const Section& root, const std::vector<PlaneEntry>& planes,
-                                    const gearbox::VirtualGrid& grid, Interpolation interpolation) {
+                                    const gearbox::VirtualGrid& grid, Interpolation interpolation,
+                                    std::int64_t version) {
   const std::vector<const toml::table*> tables =
       table_array(root, "gears", "one per gear: name, plane, direction, strokes, profiles");
   std::vector<GearProfile> gears;
   gears.reserve(tables.size());
   for (std::size_t i = 0; i < tables.size(); ++i) {
-    const Section section =
-        root.nested(*tables[i], fmt::format("gears[{}]", i),
-                    {"name", "plane", "direction", "engaged_m", "engage_threshold_m",
-                     "disengage_threshold_m", "sync_start_m", "sync_end_m", "end_stop_m",
-                     "end_stop_stiffness_n_per_m", "end_stop_damping_n_s_per_m",
-                     "damping_n_s_per_m", "backlash_m", "sync_impulse_n_s", "push", "pull"});
-    GearProfile gear = read_gear(section, planes, grid, interpolation);
+    const Section section = root.nested(
+        *tables[i], fmt::format("gears[{}]", i),
+        {"name", "plane", "direction", "engaged_m", "engage_threshold_m", "disengage_threshold_m",
+         "sync_start_m", "sync_end_m", "end_stop_m", "end_stop_stiffness_n_per_m",
+         "end_stop_damping_n_s_per_m", "damping_n_s_per_m", "backlash_m", "sync_impulse_n_s",
+         "push", "pull", "across"});
+    GearProfile gear = read_gear(section, planes, grid, interpolation, version);
     for (std::size_t j = 0; j < gears.size(); ++j) {
       if (gears[j].name == gear.name) {
         section.fail("name", fmt::format("gear {} is defined twice (also gears[{}])",
@@ -423,7 +454,8 @@ gearbox::SelectionProfiles read_selection(const Section& root, const GearboxProf
 }
 
 GearboxProfile read_profile(const toml::table& document, const std::string& origin) {
-  read_header(document, origin, kFormatTag, kFormatVersion);
+  const std::int64_t version =
+      read_header(document, origin, kFormatTag, kOldestFormatVersion, kFormatVersion);
   const Section root(document, "", origin, kGearboxRanges,
                      {"format", "version", "name", "description", "notes", "interpolation", "grid",
                       "planes", "gears", "selection"});
@@ -436,13 +468,13 @@ GearboxProfile read_profile(const toml::table& document, const std::string& orig
   profile.description = root.string("description", false, "one line about the gearbox");
   profile.notes = string_array(root, "notes", "an assumption or a source");
   profile.interpolation = read_interpolation(root);
-  GridKeys grid = read_grid(root);
+  GridKeys grid = read_grid(root, version);
   profile.grid = grid.grid;
   const std::vector<PlaneEntry> planes = read_planes(root, profile.grid);
   for (const PlaneEntry& entry : planes) {
     profile.planes.push_back(entry.plane);
   }
-  profile.gears = read_gears(root, planes, profile.grid, profile.interpolation);
+  profile.gears = read_gears(root, planes, profile.grid, profile.interpolation, version);
   profile.rest_plane = find_plane(root, "grid.rest_plane", planes, grid.rest_plane);
   profile.selection = read_selection(root, profile);
   return profile;

@@ -87,7 +87,9 @@ void append_key(std::string& out, std::string_view key, double value) {
 std::string format_gearbox_profile(const gearbox::GearboxProfile& profile) {
   std::string out;
   out += "# Gearbox profile, format: docs/gearbox-format.md\n";
-  out += "format = \"gearshift-gearbox\"\nversion = 1\n";
+  // The oldest version that holds the profile: version 1 readers keep
+  // reading what has no version 2 feature.
+  out += fmt::format("format = \"gearshift-gearbox\"\nversion = {}\n", profile.format_version());
   out += "name = " + quoted(profile.name) + "\n";
   if (!profile.description.empty()) {
     out += "description = " + quoted(profile.description) + "\n";
@@ -115,6 +117,9 @@ std::string format_gearbox_profile(const gearbox::GearboxProfile& profile) {
   const std::string rest_plane =
       profile.rest_plane < profile.planes.size() ? profile.planes[profile.rest_plane].name : "";
   out += "rest_plane = " + quoted(rest_plane) + "\n";
+  if (grid.lane_detent == gearbox::LaneDetent::Lane) {
+    out += "lane_detent = \"lane\"\n";
+  }
 
   for (const gearbox::Plane& plane : profile.planes) {
     out += "\n[[planes]]\n";
@@ -146,6 +151,10 @@ std::string format_gearbox_profile(const gearbox::GearboxProfile& profile) {
     append_curve(out, gear.push);
     out += "[gears.pull]\n";
     append_curve(out, gear.pull);
+    if (!gear.across.empty()) {
+      out += "[gears.across]\n";
+      append_curve(out, gear.across);
+    }
   }
 
   const gearbox::SelectionProfiles& selection = profile.selection;

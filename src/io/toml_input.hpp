@@ -440,8 +440,10 @@ inline std::vector<std::string> string_array(const Section& root, std::string_vi
 
 // Checks `format` and `version` first: a file of another format would
 // otherwise be reported key by key.
-inline void read_header(const toml::table& root, const std::string& origin,
-                        std::string_view format_tag, std::int64_t format_version) {
+// Checks `format` and `version` (oldest..newest) and returns the version.
+inline std::int64_t read_header(const toml::table& root, const std::string& origin,
+                                std::string_view format_tag, std::int64_t oldest_version,
+                                std::int64_t newest_version) {
   const auto fail = [&origin, &root](std::string_view key, const std::string& message) {
     throw InputError(location(origin, root.get(key), key), message);
   };
@@ -457,16 +459,27 @@ inline void read_header(const toml::table& root, const std::string& origin,
   }
   const toml::node* version = root.get("version");
   if (version == nullptr) {
-    fail("version", fmt::format("missing (expected version = {})", format_version));
+    fail("version", fmt::format("missing (expected version = {})", newest_version));
   }
   const auto* version_number = version->as_integer();
   if (version_number == nullptr) {
     fail("version", "expected an integer, got " + describe_type(version->type()));
   }
-  if (version_number->get() != format_version) {
-    fail("version", fmt::format("unknown format version {} (this build reads version {})",
-                                version_number->get(), format_version));
+  const std::int64_t given = version_number->get();
+  if (given < oldest_version || given > newest_version) {
+    fail("version", oldest_version == newest_version
+                        ? fmt::format("unknown format version {} (this build reads version {})",
+                                      given, newest_version)
+                        : fmt::format("unknown format version {} (this build reads versions "
+                                      "{} to {})",
+                                      given, oldest_version, newest_version));
   }
+  return given;
+}
+
+inline void read_header(const toml::table& root, const std::string& origin,
+                        std::string_view format_tag, std::int64_t format_version) {
+  read_header(root, origin, format_tag, format_version, format_version);
 }
 
 inline bool names_a_file(std::string_view name_or_path) {

@@ -178,6 +178,11 @@ void GearboxRenderer::engagement_force(const GearboxState& state, const KnobStat
       const bool in_window = std::abs(knob.position_m.x - profile_.planes[plane].selection_m) <=
                              grid.gate_half_width_m;
       const GearProfile* gear = in_window ? profile_.gear_in(plane, side) : nullptr;
+      if (gear == nullptr && grid.lane_detent == gearbox::LaneDetent::Lane) {
+        // Version 2: the detent is a ridge along the lane's edge, met
+        // wherever the knob reaches it: that of the nearest gear on this side.
+        gear = nearest_gear_on_side(knob.position_m.x, side);
+      }
       const double s_m = side_d * y_m;  // = |y|
       if (gear != nullptr && depth_m < 0.0) {
         update_lane_detent(gear, s_m);
@@ -195,6 +200,20 @@ void GearboxRenderer::engagement_force(const GearboxState& state, const KnobStat
   last_.profile_force_n.y = profile_n;
   last_.wall_force_n.y = wall_n;
   last_.damping_force_n.y = damping_n;
+}
+
+const GearProfile* GearboxRenderer::nearest_gear_on_side(double selection_m,
+                                                         int side) const noexcept {
+  const GearProfile* nearest = nullptr;
+  double distance_m = 0.0;
+  for (const GearProfile& gear : profile_.gears) {
+    const double d = std::abs(selection_m - profile_.planes[gear.plane].selection_m);
+    if (gear.direction == side && (nearest == nullptr || d < distance_m)) {
+      nearest = &gear;
+      distance_m = d;
+    }
+  }
+  return nearest;
 }
 
 void GearboxRenderer::update_lane_detent(const GearProfile* gear, double s_m) noexcept {
@@ -287,6 +306,17 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
       (selector_m - selection.reverse_boundary_m) * static_cast<double>(selection.reverse_side) >
           0.0;
   profile_n = -(toward_reverse ? selection.reverse(selector_m) : selection.crossgate(selector_m));
+  // Version 2: a gear's own curve across its gate, in place of the springs
+  // (a box whose selection springs let go in the gates, or measured).
+  if (state.selection == SelectionState::InGate || state.selection == SelectionState::Locked) {
+    const int in_gate = state.gear != kNoGear ? state.gear : state.engaged_gear;
+    if (in_gate != kNoGear) {
+      const GearProfile& gear = profile_.gears[static_cast<std::size_t>(in_gate)];
+      if (!gear.across.empty()) {
+        profile_n = -gear.across(state.gear_position_m);
+      }
+    }
+  }
 
   // Outer lateral stops, in every state (inside a gate the gate walls are
   // reached first, so they only matter in the lane).

@@ -82,6 +82,7 @@ class GearboxRenderer final : public Renderer {
                         double& deepest_m) noexcept;
   void selection_force(const gearbox::GearboxState& state, const KnobState& knob,
                        double& deepest_m) noexcept;
+  const gearbox::GearProfile* nearest_gear_on_side(double selection_m, int side) const noexcept;
   void update_lane_detent(const gearbox::GearProfile* gear, double s_m) noexcept;
   void count_violations(const gearbox::GearboxState& state) noexcept;
 

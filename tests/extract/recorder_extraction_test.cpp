@@ -16,8 +16,10 @@
 #include "gearbox/gearbox_profile.hpp"
 #include "gearbox/sync_release.hpp"
 #include "io/gearbox_loader.hpp"
+#include "io/gearbox_model_loader.hpp"
 #include "io/gearbox_writer.hpp"
 #include "io/recording.hpp"
+#include "physics/gearbox_model.hpp"
 #include "session/recorder.hpp"
 #include "session/replay.hpp"
 #include "source_tree.hpp"
@@ -309,6 +311,53 @@ TEST(ExtractionOnRecorder, ShippedRecordingsGiveAProfileWithEveryGearMeasured) {
     EXPECT_NE(warning.find("static and dynamic shifts mixed"), std::string::npos) << warning;
     EXPECT_NE(warning.find(box + "-static.csv"), std::string::npos) << warning;
     EXPECT_NE(warning.find(box + "-dynamic.csv"), std::string::npos) << warning;
+  }
+}
+
+// The selection force inside each gate is measured as the gear's curve
+// across it (format version 2). RD6's springs let go in the gates, C635's act
+// there: the curves say so, and the rendered gates follow. Before, every
+// extracted profile kept the springs in the gates: RD6's dynamic
+// self-validation was 20-44 % of the peak across the gates of its outer
+// planes (17-35 N), against 0.8-1.9 % now.
+TEST(ExtractionOnRecorder, CurvesAcrossTheGatesSayWhetherTheSelectionSpringsActThere) {
+  const auto extract_dynamic = [](const std::string& box) {
+    std::vector<io::Recording> recordings;
+    for (const std::string kind : {"dynamic", "crossgate"}) {
+      recordings.push_back(
+          io::read_recording(source_dir() + "/data/recordings/" + box + "-" + kind + ".csv"));
+    }
+    return std::make_pair(extract_profile(recordings, io::load_gearbox_profile(box)),
+                          recordings.front());
+  };
+  const auto [rd6, rd6_recording] = extract_dynamic("rd6");
+  const auto [c635, c635_recording] = extract_dynamic("c635");
+  EXPECT_EQ(rd6.profile.format_version(), 2);
+  EXPECT_EQ(rd6.gears_with_across, rd6.gears.size());
+  EXPECT_EQ(c635.gears_with_across, c635.gears.size());
+  // Deep in each gate (s = 30 mm, between the blocker and the dog teeth,
+  // where nothing else acts across), the curve is what the hand holds
+  // against the model's mechanism there: nothing in RD6 (but the hand's small
+  // aim error), the bias springs in C635.
+  for (const auto& [box, result] :
+       {std::pair<std::string, const ExtractionResult*>{"rd6", &rd6}, {"c635", &c635}}) {
+    const physics::GearboxModel model(io::load_gearbox_model(box));
+    for (const gearbox::GearProfile& gear : result->profile.gears) {
+      SCOPED_TRACE(box + " gear " + gear.name);
+      ASSERT_FALSE(gear.across.empty());
+      const physics::ModelGear& truth = model.params().gears[model.params().find_gear(gear.name)];
+      const double plane_m = model.params().planes[truth.plane].selection_m;
+      const double held_n = -model.elastic_force_at({plane_m, truth.direction * 0.030}).x;
+      // 3 N: the hand's aim scatters by 0.2 mm, and the bias spring's soft
+      // centre at the rest plane rises 13 N/mm (10 N over 0.75 mm).
+      EXPECT_NEAR(gear.across(0.030), held_n, 3.0);
+    }
+  }
+  const session::Validation v = session::validate_profile(rd6.profile, rd6_recording);
+  ASSERT_EQ(v.report.gears.size(), rd6.profile.gears.size());
+  for (const session::GearComparison& gear : v.report.gears) {
+    SCOPED_TRACE("rd6 gear " + gear.gear);
+    EXPECT_LT(gear.across_gate.rms_n, 0.032 * gear.peak_force_n);
   }
 }
 

@@ -391,7 +391,32 @@ TEST(GearboxLoader, RejectsBadInputWithOneLineNamingTheFileAndKey) {
        {{"\"gearshift-gearbox\"", "\"gearshift-device\""}},
        "format",
        "expected \"gearshift-gearbox\", got \"gearshift-device\""},
-      {"version 2", {{"version = 1", "version = 2"}}, "version", "unknown format version 2"},
+      {"version 3",
+       {{"version = 1", "version = 3"}},
+       "version",
+       "unknown format version 3 (this build reads versions 1 to 2)"},
+      {"across in version 1",
+       {{"pull = { x_m = [0.0, 0.054], force_n = [0.0, 20.0] }",
+         "pull = { x_m = [0.0, 0.054], force_n = [0.0, 20.0] }\n"
+         "across = { x_m = [0.006, 0.054], force_n = [0.0, 0.0] }"}},
+       "gears[0].across",
+       "needs format version 2 (the file says version = 1)"},
+      {"lane detent in version 1",
+       {{"rest_plane = \"1-2\"", "rest_plane = \"1-2\"\nlane_detent = \"lane\""}},
+       "grid.lane_detent",
+       "needs format version 2"},
+      {"lane detent unknown",
+       {{"version = 1", "version = 2"},
+        {"rest_plane = \"1-2\"", "rest_plane = \"1-2\"\nlane_detent = \"edge\""}},
+       "grid.lane_detent",
+       "expected \"gate\" or \"lane\", got \"edge\""},
+      {"across short of the lane",
+       {{"version = 1", "version = 2"},
+        {"pull = { x_m = [0.0, 0.054], force_n = [0.0, 20.0] }",
+         "pull = { x_m = [0.0, 0.054], force_n = [0.0, 20.0] }\n"
+         "across = { x_m = [0.01, 0.054], force_n = [0.0, 0.0] }"}},
+       "gears[0].across",
+       "[grid.neutral_lane_half_width_m, end_stop_m]"},
       {"unknown key",
        {{"backlash_m = 0.0015", "backlash_mm = 0.0015"}},
        "gears[0].backlash_mm",
@@ -559,6 +584,39 @@ TEST(GearboxLoader, SyntaxErrorNamesTheLine) {
   std::string text(kMinimalProfile);
   text.replace(text.find("name = \"minimal\""), 16, "name = \"minimal");
   expect_error_at([&] { parse(text); }, "test.toml:3:", "TOML syntax error");
+}
+
+TEST(GearboxLoader, VersionTwoAddsCurvesAcrossTheGatesAndLaneWideDetentsAndVersionOneStillLoads) {
+  const GearboxProfile v1 = parse(std::string(kMinimalProfile));
+  EXPECT_EQ(v1.format_version(), 1);
+  EXPECT_TRUE(v1.gears[0].across.empty());
+  EXPECT_EQ(v1.grid.lane_detent, gearbox::LaneDetent::Gate);
+  std::string text(kMinimalProfile);
+  const auto replace = [&text](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  replace("version = 1", "version = 2");
+  replace("rest_plane = \"1-2\"", "rest_plane = \"1-2\"\nlane_detent = \"lane\"");
+  replace("pull = { x_m = [0.0, 0.054], force_n = [0.0, 20.0] }",
+          "pull = { x_m = [0.0, 0.054], force_n = [0.0, 20.0] }\n"
+          "across = { x_m = [0.006, 0.009, 0.054], force_n = [-10.0, 0.0, 0.0] }");
+  const GearboxProfile v2 = parse(text);
+  EXPECT_EQ(v2.format_version(), 2);
+  EXPECT_EQ(v2.grid.lane_detent, gearbox::LaneDetent::Lane);
+  ASSERT_FALSE(v2.gears[0].across.empty());
+  EXPECT_DOUBLE_EQ(v2.gears[0].across(0.0075), -5.0);
+  EXPECT_TRUE(v2.gears[1].across.empty());
+  // The writer keeps each at its version, and what it writes reads back the same.
+  const std::string written_v1 = format_gearbox_profile(v1);
+  EXPECT_NE(written_v1.find("\nversion = 1\n"), std::string::npos);
+  const std::string written_v2 = format_gearbox_profile(v2);
+  EXPECT_NE(written_v2.find("\nversion = 2\n"), std::string::npos);
+  const GearboxProfile reread = parse_gearbox_profile(written_v2, "written.toml");
+  EXPECT_EQ(reread.grid.lane_detent, gearbox::LaneDetent::Lane);
+  EXPECT_EQ(reread.gears[0].across.x(), v2.gears[0].across.x());
+  EXPECT_EQ(reread.gears[0].across.y(), v2.gears[0].across.y());
 }
 
 TEST(GearboxLoader, UnknownEmbeddedNameListsTheValidOnes) {

@@ -279,6 +279,66 @@ TEST(GearboxRenderer, SelectionForceDoesNotStepWhereTheKnobEntersAGate) {
   }
 }
 
+TEST(GearboxRenderer, AGearsCurveAcrossItsGateReplacesTheSelectionSpringsThereOnly) {
+  gearbox::GearboxProfile profile = test::six_plus_reverse();
+  // Gear 1's gate: the springs' force at the plane at the lane's edge,
+  // nothing from 3 mm on (a box whose springs let go in the gates).
+  const double lane_m = profile.grid.neutral_lane_half_width_m;
+  const double at_plane_n = profile.selection.crossgate(kPlane12_m);
+  ASSERT_GT(std::abs(at_plane_n), 1.0);
+  profile.gears[kGear1].across =
+      gearbox::Curve({lane_m, lane_m + 0.003, 0.054}, {at_plane_n, 0.0, 0.0},
+                     gearbox::Interpolation::Linear, "across");
+  const gearbox::GearboxProfile springs = test::six_plus_reverse();
+  for (const double y_m : {0.012, 0.030, 0.050}) {
+    GearboxRenderer renderer(profile);
+    renderer.reset({kPlane12_m + 0.0005, y_m});
+    const Vec2 force_n = render_at(renderer, {kPlane12_m + 0.0005, y_m});
+    EXPECT_EQ(renderer.last().profile_force_n.x, 0.0) << y_m;
+    EXPECT_EQ(renderer.last().wall_force_n.x, 0.0) << y_m;
+    EXPECT_EQ(force_n.x, renderer.last().damping_force_n.x) << y_m;
+    // The profile without the curve keeps the springs there.
+    GearboxRenderer with_springs(springs);
+    with_springs.reset({kPlane12_m + 0.0005, y_m});
+    render_at(with_springs, {kPlane12_m + 0.0005, y_m});
+    EXPECT_GT(std::abs(with_springs.last().profile_force_n.x), 1.0) << y_m;
+  }
+  // Half way through the release, half the force; no step entering the gate.
+  GearboxRenderer renderer(profile);
+  renderer.reset({kPlane12_m, 0.0});
+  const double in_lane_n = render_at(renderer, {kPlane12_m, lane_m - 1e-6}).x;
+  const double in_gate_n = render_at(renderer, {kPlane12_m, lane_m + 1e-6}).x;
+  EXPECT_NEAR(in_gate_n, in_lane_n, 0.01);
+  render_at(renderer, {kPlane12_m, lane_m + 0.0015});
+  EXPECT_NEAR(renderer.last().profile_force_n.x, -0.5 * at_plane_n, 1e-9);
+  // Another gear's gate keeps the springs.
+  GearboxRenderer other(profile);
+  other.reset({kPlane12_m, -0.030});
+  render_at(other, {kPlane12_m, -0.030});
+  EXPECT_NEAR(other.last().profile_force_n.x, -profile.selection.crossgate(kPlane12_m), 1e-9);
+}
+
+TEST(GearboxRenderer, LaneWideDetentsAreFeltAtTheLaneEdgeAwayFromTheGatesWindow) {
+  gearbox::GearboxProfile profile = test::six_plus_reverse();
+  // Half way between R's plane and 1-2's, near the lane's edge on the +side:
+  // outside every gate's window.
+  const double x_m = 0.5 * (kPlaneR_m + kPlane12_m) + 0.001;
+  ASSERT_GT(std::abs(x_m - kPlane12_m), profile.grid.gate_half_width_m);
+  ASSERT_GT(std::abs(x_m - kPlaneR_m), profile.grid.gate_half_width_m);
+  const double s_m = 0.0025;  // the push branch's detent crest (12 N)
+  GearboxRenderer gate_only(profile);
+  gate_only.reset({x_m, 0.0});
+  render_at(gate_only, {x_m, s_m});
+  EXPECT_EQ(gate_only.last().profile_force_n.y, 0.0);
+  profile.grid.lane_detent = gearbox::LaneDetent::Lane;
+  GearboxRenderer lane_wide(profile);
+  lane_wide.reset({x_m, 0.0});
+  render_at(lane_wide, {x_m, s_m});
+  // The nearer plane's gear on that side (1-2's gear 1 is 1 mm nearer than R).
+  EXPECT_NEAR(lane_wide.last().profile_force_n.y, -profile.gears[kGear1].push(s_m), 1e-9);
+  EXPECT_LT(lane_wide.last().profile_force_n.y, -10.0);
+}
+
 TEST(GearboxRenderer, BacklashWallsWhileLockedAreNarrowerThanTheGateWalls) {
   const gearbox::GearboxProfile profile = test::six_plus_reverse();
   const double backlash_m = profile.gears[kGear1].backlash_m;
