@@ -48,6 +48,24 @@ void print_metric(const char* name, const std::optional<double>& recorded,
              value_or_dash(rendered, scale, decimals));
 }
 
+// A gear metric with its difference in percent, marked "*" above what a
+// driver can tell apart (session::kDiscriminationThresholdPercent).
+void print_metric(const session::MetricComparison& m) {
+  const bool millimetres = m.key == "free_play_m";
+  const int decimals = m.key == "sync_impulse_n_s" || m.key == "effort_j" ? 3
+                       : m.key == "second_bump_ratio" || millimetres      ? 2
+                                                                          : 1;
+  const double scale = millimetres ? 1e3 : 1.0;
+  const std::string error =
+      m.error_percent
+          ? fmt::format("{:.1f}{}", *m.error_percent,
+                        *m.error_percent > session::kDiscriminationThresholdPercent ? " *" : "")
+          : std::string("-");
+  fmt::print("    {:<28} {:>10} {:>10} {:>10}\n", m.name,
+             value_or_dash(m.recorded, scale, decimals), value_or_dash(m.rendered, scale, decimals),
+             error);
+}
+
 void print_report(const session::Validation& v, const ValidateArgs& args) {
   const session::ValidationReport& r = v.report;
   const session::ReplayResult& replay = v.replay;
@@ -74,6 +92,8 @@ void print_report(const session::Validation& v, const ValidateArgs& args) {
         g.gear, g.engagements, g.engagements == 1 ? "" : "s", g.peak_force_n, g.error.rms_n,
         g.error.rms_percent, g.travel_error.rms_n, g.travel_error.rms_percent, g.standstill.rms_n,
         g.standstill.rms_percent, g.across_gate.rms_n, g.across_gate.rms_percent);
+    fmt::print("    force-travel curves along the travel: push {:.2f} %, pull {:.2f} % of peak\n",
+               g.branch_travel_error[0].rms_percent, g.branch_travel_error[1].rms_percent);
     fmt::print("    {:<18} {:<6} {:>8} {:>9} {:>9} {:>11} {:>9}\n", "phase", "stroke", "samples",
                "RMS [N]", "[% peak]", "travel [N]", "[% peak]");
     for (const session::PhaseComparison& p : g.phases) {
@@ -82,20 +102,10 @@ void print_report(const session::Validation& v, const ValidateArgs& args) {
                  p.error.rms_n, p.error.rms_percent, p.travel_error.rms_n,
                  p.travel_error.rms_percent);
     }
-    fmt::print("    {:<28} {:>10} {:>10}\n", "metric", "recorded", "rendered");
-    const session::GearMetrics& a = g.recorded;
-    const session::GearMetrics& b = g.rendered;
-    print_metric("sync peak [N]", a.sync_peak_n, b.sync_peak_n, 1.0, 1);
-    print_metric("sync impulse [N s]", a.sync_impulse_n_s, b.sync_impulse_n_s, 1.0, 3);
-    print_metric("second bump [N]", a.second_bump_peak_n, b.second_bump_peak_n, 1.0, 1);
-    print_metric("second bump / sync peak", a.second_bump_ratio, b.second_bump_ratio, 1.0, 2);
-    print_metric("effort, push [J]", a.effort_j, b.effort_j, 1.0, 3);
-    print_metric("neutral detent peak [N]", a.neutral_detent_peak_n, b.neutral_detent_peak_n, 1.0,
-                 1);
-    print_metric("in-gear detent (pull) [N]", a.in_gear_detent_peak_n, b.in_gear_detent_peak_n, 1.0,
-                 1);
-    print_metric("hysteresis, free travel [N]", a.hysteresis_n, b.hysteresis_n, 1.0, 1);
-    print_metric("free play in gear [mm]", a.free_play_m, b.free_play_m, 1e3, 2);
+    fmt::print("    {:<28} {:>10} {:>10} {:>10}\n", "metric", "recorded", "rendered", "error [%]");
+    for (const session::MetricComparison& m : g.metrics) {
+      print_metric(m);
+    }
   }
   const session::CrossgateComparison& c = r.crossgate;
   fmt::print(
@@ -111,6 +121,19 @@ void print_report(const session::Validation& v, const ValidateArgs& args) {
   if (r.worst_rms_percent) {
     fmt::print("\nworst gear RMS: {:.2f} % of the gear's peak force; along the travel {:.2f} %\n",
                *r.worst_rms_percent, r.worst_travel_rms_percent.value_or(0.0));
+    // The headline: what a driver feels, against what a driver can tell apart.
+    const double threshold = session::kDiscriminationThresholdPercent;
+    fmt::print(
+        "what a driver feels (differences under {:g} % go unnoticed, Giacomin and Mackenzie "
+        "2001):\n  force-travel curves: worst {:.2f} % ({}), {}\n",
+        threshold, r.worst_branch_travel_percent.value_or(0.0), r.worst_branch,
+        r.worst_branch_travel_percent.value_or(0.0) <= threshold ? "within the threshold"
+                                                                 : "noticeable");
+    if (r.metrics_compared > 0) {
+      fmt::print("  shift-quality metrics: {} of {} within {:g} %; worst {:.1f} % ({})\n",
+                 r.metrics_within_threshold, r.metrics_compared, threshold,
+                 r.worst_metric_percent.value_or(0.0), r.worst_metric);
+    }
   } else {
     fmt::print("\nno engagement of any gear of {} found in the recording\n", r.profile);
   }

@@ -455,16 +455,19 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
     gear.across_gate = across.finish(report.force_noise_n[0], gear.peak_force_n);
     TravelSum::Totals whole_travel;
     for (std::size_t stroke = 0; stroke < 2; ++stroke) {
+      TravelSum::Totals branch_travel;
       for (std::size_t p = 0; p < kPhaseCount; ++p) {
         if (phases[p][stroke].samples == 0) {
           continue;
         }
         const TravelSum::Totals phase_travel = travel[p][stroke].totals();
         whole_travel += phase_travel;
+        branch_travel += phase_travel;
         gear.phases.push_back({static_cast<Phase>(p), stroke == 0 ? Stroke::Push : Stroke::Pull,
                                phases[p][stroke].finish(noise_y, gear.peak_force_n),
                                phase_travel.finish(noise_y, gear.peak_force_n)});
       }
+      gear.branch_travel_error[stroke] = branch_travel.finish(noise_y, gear.peak_force_n);
     }
     gear.travel_error = whole_travel.finish(noise_y, gear.peak_force_n);
     gear.standstill = standstill_of_gear(static_cast<int>(g), segmentation, recorded,
@@ -482,6 +485,26 @@ ValidationReport compare_recordings(const gearbox::GearboxProfile& profile,
     };
     gear.recorded = metrics_of(recorded_quality);
     gear.rendered = metrics_of(rendered_quality);
+    gear.metrics = compare_metrics(gear.recorded, gear.rendered);
+    for (std::size_t stroke = 0; stroke < 2; ++stroke) {
+      const ForceError& branch = gear.branch_travel_error[stroke];
+      if (branch.samples > 0 &&
+          branch.rms_percent > report.worst_branch_travel_percent.value_or(-1.0)) {
+        report.worst_branch_travel_percent = branch.rms_percent;
+        report.worst_branch = "gear " + gear.gear + (stroke == 0 ? " push" : " pull");
+      }
+    }
+    for (const MetricComparison& m : gear.metrics) {
+      if (!m.error_percent) {
+        continue;
+      }
+      ++report.metrics_compared;
+      report.metrics_within_threshold += *m.error_percent <= kDiscriminationThresholdPercent;
+      if (*m.error_percent > report.worst_metric_percent.value_or(-1.0)) {
+        report.worst_metric_percent = m.error_percent;
+        report.worst_metric = "gear " + gear.gear + " " + m.name;
+      }
+    }
     report.worst_rms_percent =
         std::max(report.worst_rms_percent.value_or(0.0), gear.error.rms_percent);
     report.worst_travel_rms_percent =
@@ -560,6 +583,30 @@ nlohmann::json error_json(const ForceError& e) {
 
 }  // namespace
 
+std::vector<MetricComparison> compare_metrics(const GearMetrics& a, const GearMetrics& b) {
+  std::vector<MetricComparison> out;
+  const auto add = [&out](const char* key, const char* name, const std::optional<double>& recorded,
+                          const std::optional<double>& rendered) {
+    MetricComparison m{key, name, recorded, rendered, std::nullopt};
+    if (recorded && rendered && std::abs(*recorded) > 1e-12) {
+      m.error_percent = 100.0 * std::abs(*rendered - *recorded) / std::abs(*recorded);
+    }
+    out.push_back(std::move(m));
+  };
+  add("sync_peak_n", "sync peak [N]", a.sync_peak_n, b.sync_peak_n);
+  add("sync_impulse_n_s", "sync impulse [N s]", a.sync_impulse_n_s, b.sync_impulse_n_s);
+  add("second_bump_peak_n", "second bump [N]", a.second_bump_peak_n, b.second_bump_peak_n);
+  add("second_bump_ratio", "second bump / sync peak", a.second_bump_ratio, b.second_bump_ratio);
+  add("effort_j", "effort, push [J]", a.effort_j, b.effort_j);
+  add("neutral_detent_peak_n", "neutral detent peak [N]", a.neutral_detent_peak_n,
+      b.neutral_detent_peak_n);
+  add("in_gear_detent_peak_n", "in-gear detent (pull) [N]", a.in_gear_detent_peak_n,
+      b.in_gear_detent_peak_n);
+  add("hysteresis_n", "hysteresis, free travel [N]", a.hysteresis_n, b.hysteresis_n);
+  add("free_play_m", "free play in gear [mm]", a.free_play_m, b.free_play_m);
+  return out;
+}
+
 nlohmann::json to_json(const GearMetrics& m) {
   return {{"engagements", m.engagements},
           {"sync_peak_n", optional_json(m.sync_peak_n)},
@@ -583,6 +630,10 @@ nlohmann::json to_json(const ValidationReport& r) {
   using nlohmann::json;
   json gears = json::array();
   for (const GearComparison& g : r.gears) {
+    json metric_errors = json::object();
+    for (const MetricComparison& m : g.metrics) {
+      metric_errors[m.key] = optional_json(m.error_percent);
+    }
     json phases = json::array();
     for (const PhaseComparison& p : g.phases) {
       json entry = error_json(p.error);
@@ -602,8 +653,12 @@ nlohmann::json to_json(const ValidationReport& r) {
          {"travel", error_json(g.travel_error)},
          {"standstill", error_json(g.standstill)},
          {"across_gate", error_json(g.across_gate)},
+         {"branches",
+          {{"push", error_json(g.branch_travel_error[0])},
+           {"pull", error_json(g.branch_travel_error[1])}}},
          {"phases", phases},
-         {"metrics", {{"recorded", to_json(g.recorded)}, {"rendered", to_json(g.rendered)}}}});
+         {"metrics", {{"recorded", to_json(g.recorded)}, {"rendered", to_json(g.rendered)}}},
+         {"metric_errors_percent", metric_errors}});
   }
   json crossgate = error_json(r.crossgate.error);
   crossgate["peak_force_n"] = r.crossgate.peak_force_n;
@@ -618,7 +673,14 @@ nlohmann::json to_json(const ValidationReport& r) {
       {"gears", gears},
       {"crossgate", crossgate},
       {"worst_rms_percent", optional_json(r.worst_rms_percent)},
-      {"worst_travel_rms_percent", optional_json(r.worst_travel_rms_percent)}};
+      {"worst_travel_rms_percent", optional_json(r.worst_travel_rms_percent)},
+      {"discrimination_threshold_percent", kDiscriminationThresholdPercent},
+      {"worst_branch_travel_percent", optional_json(r.worst_branch_travel_percent)},
+      {"worst_branch", r.worst_branch},
+      {"worst_metric_percent", optional_json(r.worst_metric_percent)},
+      {"worst_metric", r.worst_metric},
+      {"metrics_compared", r.metrics_compared},
+      {"metrics_within_threshold", r.metrics_within_threshold}};
 }
 
 }  // namespace gearshift::session

@@ -176,6 +176,26 @@ struct PhaseComparison {
   ForceError travel_error;
 };
 
+// What a driver can tell apart: differences of a gearshift load below 3.2 %
+// go unnoticed (Weber fraction 0.029-0.036 over 0.5-5 kg reference loads,
+// mean 0.032; Giacomin & Mackenzie 2001, Int. J. Ind. Ergonomics 27:187-195).
+inline constexpr double kDiscriminationThresholdPercent = 3.2;
+
+// One shift-quality metric of a gear, recorded and rendered, and their
+// difference as a percentage of the recorded value (none without both, or
+// with a recorded value of zero).
+struct MetricComparison {
+  std::string key;   // "sync_peak_n", as in the JSON of GearMetrics
+  std::string name;  // "sync peak [N]"
+  std::optional<double> recorded;
+  std::optional<double> rendered;
+  std::optional<double> error_percent;
+};
+
+// The metrics of GearMetrics side by side, in the order of the text report.
+std::vector<MetricComparison> compare_metrics(const GearMetrics& recorded,
+                                              const GearMetrics& rendered);
+
 struct GearComparison {
   std::string gear;
   int engagements{0};
@@ -184,13 +204,17 @@ struct GearComparison {
   double peak_force_n{0.0};
   ForceError error;         // all samples of the gear, along engagement
   ForceError travel_error;  // along the gear's travel (kTravelBinM)
-  ForceError standstill;    // lower bound of `error` (kStandstillRangeM)
+  // The same per branch: the push (toward the gear) and the pull (back);
+  // what a driver feels is each force-travel curve.
+  std::array<ForceError, 2> branch_travel_error{};
+  ForceError standstill;  // lower bound of `error` (kStandstillRangeM)
   // The same samples across the gate (selection axis), as % of the gear's
   // peak along s; not part of `error`, which is the gear's profile along s.
   ForceError across_gate;
   std::vector<PhaseComparison> phases;  // phases with samples, push then pull
   GearMetrics recorded;
   GearMetrics rendered;
+  std::vector<MetricComparison> metrics;  // compare_metrics(recorded, rendered)
 };
 
 struct CrossgateComparison {
@@ -212,6 +236,14 @@ struct ValidationReport {
   std::optional<double> worst_rms_percent;
   // The same for the travel error.
   std::optional<double> worst_travel_rms_percent;
+  // What a driver feels, against kDiscriminationThresholdPercent: the worst
+  // branch along the travel over the gears, and the worst metric.
+  std::optional<double> worst_branch_travel_percent;
+  std::string worst_branch;  // "gear 1 push"
+  std::optional<double> worst_metric_percent;
+  std::string worst_metric;  // "gear 1 sync peak [N]"
+  std::size_t metrics_compared{0};
+  std::size_t metrics_within_threshold{0};
 };
 
 // When a recording plainly comes from another gearbox than the profile's:

@@ -576,6 +576,62 @@ TEST(Validation, TravelErrorKeepsASystematicDifferenceWithItsShareOfTheSamples) 
               1e-9);
 }
 
+TEST(Validation, EachBranchHasItsOwnErrorAlongTheTravel) {
+  const GearboxProfile profile = io::load_gearbox_profile("c635");
+  const io::Recording recorded = synthetic_recording(+1, 3);
+  // 3 N more while the knob moves toward the gear only: the push curve is
+  // off, the pull curve is not.
+  io::Recording rendered = recorded;
+  for (std::size_t k = 0; k + 1 < rendered.size(); ++k) {
+    if (recorded.engagement_m[k + 1] > recorded.engagement_m[k] + 1e-6) {
+      rendered.force_engagement_n[k] += 3.0;
+    }
+  }
+  const ValidationReport report = compare_recordings(profile, recorded, rendered);
+  ASSERT_EQ(report.gears.size(), 1U);
+  const GearComparison& gear = report.gears[0];
+  const ForceError& push = gear.branch_travel_error[0];
+  const ForceError& pull = gear.branch_travel_error[1];
+  EXPECT_GT(push.samples, 0U);
+  EXPECT_GT(pull.samples, 0U);
+  EXPECT_EQ(push.samples + pull.samples, gear.travel_error.samples);
+  EXPECT_GT(push.rms_n, 1.5);
+  EXPECT_LT(pull.rms_n, 0.5 * push.rms_n);
+  EXPECT_EQ(report.worst_branch, "gear 1 push");
+  EXPECT_DOUBLE_EQ(*report.worst_branch_travel_percent, push.rms_percent);
+}
+
+TEST(Validation, ShiftQualityMetricsAreComparedInPercentAgainstTheDiscriminationThreshold) {
+  const GearboxProfile profile = io::load_gearbox_profile("c635");
+  const io::Recording recorded = synthetic_recording(+1, 3);
+  const ValidationReport same = compare_recordings(profile, recorded, recorded);
+  ASSERT_EQ(same.gears.size(), 1U);
+  ASSERT_GT(same.metrics_compared, 0U);
+  EXPECT_EQ(same.metrics_within_threshold, same.metrics_compared);
+  EXPECT_EQ(*same.worst_metric_percent, 0.0);
+  // 6 % more force everywhere: every force metric 6 % off, above 3.2 %.
+  io::Recording rendered = recorded;
+  for (double& f : rendered.force_engagement_n) {
+    f *= 1.06;
+  }
+  const ValidationReport report = compare_recordings(profile, recorded, rendered);
+  const std::vector<MetricComparison>& metrics = report.gears[0].metrics;
+  const auto sync_peak =
+      std::find_if(metrics.begin(), metrics.end(),
+                   [](const MetricComparison& m) { return m.key == "sync_peak_n"; });
+  ASSERT_NE(sync_peak, metrics.end());
+  ASSERT_TRUE(sync_peak->error_percent.has_value());
+  EXPECT_NEAR(*sync_peak->error_percent, 6.0, 0.01);
+  EXPECT_GT(*sync_peak->error_percent, kDiscriminationThresholdPercent);
+  EXPECT_LT(report.metrics_within_threshold, report.metrics_compared);
+  EXPECT_GE(*report.worst_metric_percent, 6.0 - 0.01);
+  // In the JSON, next to the values.
+  const nlohmann::json j = to_json(report);
+  EXPECT_NEAR(j["gears"][0]["metric_errors_percent"]["sync_peak_n"].get<double>(), 6.0, 0.01);
+  EXPECT_EQ(j["discrimination_threshold_percent"].get<double>(), 3.2);
+  EXPECT_TRUE(j["gears"][0]["branches"]["push"]["rms_percent"].is_number());
+}
+
 TEST(Validation, TravelErrorRemovesTheRecordedNoiseLeftInEachBin) {
   const GearboxProfile profile = io::load_gearbox_profile("c635");
   const io::Recording clean = synthetic_recording(+1, 3);
