@@ -74,7 +74,13 @@ ip link set ecs0 up
 # running (operational state UP, what the transport's IFF_RUNNING check sees;
 # at most 2 s). Asked of `ip`, not of /sys/class/net: without a mount
 # namespace of its own, /sys still shows the host's interfaces.
-link_running() { [[ "$(ip -o link show "$1" 2>/dev/null)" == *" state UP "* ]]; }
+# The queue discipline is attached just after: until then ("qdisc noop") a
+# sent frame is dropped without an error, so wait for it as well.
+link_running() {
+  local shown
+  shown=$(ip -o link show "$1" 2>/dev/null)
+  [[ "$shown" == *" state UP "* && "$shown" != *"qdisc noop"* ]]
+}
 for _ in $(seq 200); do
   link_running ecm0 && link_running ecs0 && break
   sleep 0.01

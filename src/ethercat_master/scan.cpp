@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "ethercat/registers.hpp"
+#include "ethercat/transport.hpp"
 
 namespace gearshift::ethercat::master {
 
@@ -13,6 +14,13 @@ namespace {
 constexpr std::uint16_t kResetFmmus = 4;         // FMMUs cleared (the master uses two per slave)
 constexpr std::uint16_t kResetSms = 4;           // SyncManagers cleared (mailbox and process data)
 constexpr std::uint8_t kEepromForceEcat = 0x02;  // 0x0500 bit 1: take EEPROM access from the PDI
+// The first contact is given this long at least (sent again after each lost
+// reply): the first frames on a link that has just come up can be lost (a
+// veth pair drops them until its queue discipline is attached, just after
+// its carrier shows), and a host busy elsewhere can answer late. A bus with
+// nothing on it still fails within it. Assumption: 100 ms, 50 of the 2 ms
+// replies of the ethercat commands, 20 of a session's 5 ms.
+constexpr std::int64_t kFirstContactNs = 100'000'000;
 
 // A broadcast write every slave must take (working counter = slave count).
 void broadcast(Link& link, std::uint16_t reg, std::span<std::uint8_t> bytes, std::size_t count,
@@ -32,7 +40,10 @@ std::vector<ScannedSlave> scan_bus(Link& link, StateMachine& states) {
   std::array<std::uint8_t, 2> init_ack{};
   store_le16(init_ack.data(), static_cast<std::uint16_t>(AlState::init) | kAlErrorFlag);
   bool answered = false;
-  for (int attempt = 0; attempt < link.settings().attempts && !answered; ++attempt) {
+  const std::int64_t first_contact_end_ns = monotonic_now_ns() + kFirstContactNs;
+  for (int attempt = 0; !answered && (attempt < link.settings().attempts ||
+                                      monotonic_now_ns() < first_contact_end_ns);
+       ++attempt) {
     const CarryResult result =
         link.try_transact(Command::bwr, datagram_address(0, reg::kAlControl), init_ack);
     if (result.status == CarryStatus::link_down) {
