@@ -54,10 +54,14 @@ nlohmann::json to_json(const extract::ExtractionResult& result, const ExtractArg
   out["profile"] = result.profile.name;
   nlohmann::json planes = nlohmann::json::array();
   for (const extract::PlaneResult& plane : result.planes) {
-    planes.push_back({{"name", plane.name},
-                      {"selection_m", plane.selection_m},
-                      {"source", std::string(extract::to_string(plane.source))},
-                      {"engagements", plane.engagements}});
+    planes.push_back(
+        {{"name", plane.name},
+         {"selection_m", plane.selection_m},
+         {"source", std::string(extract::to_string(plane.source))},
+         {"engagements", plane.engagements},
+         {"engagements_selection_m", plane.engagements_selection_m
+                                         ? nlohmann::json(*plane.engagements_selection_m)
+                                         : nlohmann::json(nullptr)}});
   }
   out["planes"] = planes;
   nlohmann::json gears = nlohmann::json::array();

@@ -67,6 +67,9 @@ constexpr std::size_t kMinAcrossSamples = 20;
 constexpr double kMinAcrossSpanM = 0.005;
 constexpr double kAcrossMinSegmentM = 0.002;
 constexpr std::size_t kAcrossMaxSegments = 6;
+// A gate whose crossgate centre and engagements disagree by more than this
+// is reported (the acceptance bound on a gate's position, issue 21 item 1).
+constexpr double kGateDisagreementM = 0.0005;
 // Bins with fewer samples are left out of a fit.
 constexpr std::size_t kMinSamplesPerBin = 2;
 // The force of a synchronization plateau is fitted over time with at most
@@ -93,6 +96,7 @@ constexpr double kBlockerFootQuantile = 0.05;
 constexpr double kNeutralRampM = 0.00025;
 
 std::string mm(double metres) { return fmt::format("{:.1f} mm", metres * 1e3); }
+std::string mm_precise(double metres) { return fmt::format("{:.2f} mm", metres * 1e3); }
 
 double mean_of(const std::vector<double>& values) {
   double sum = 0.0;
@@ -727,6 +731,10 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
   // Each sweep direction carries friction and damping of opposite sign; the
   // mean of the two directions per bin is the quasi-static curve.
   Knots lane_binned;
+  // The bins both sweep directions passed: where a sweep turns around, a bin
+  // can hold one direction only, with the friction left in it, and a detent
+  // centre that takes such bins moves (C635's 5-6 by 0.44 mm with 3 N).
+  Knots lane_balanced;
   {
     std::vector<double> x_up;
     std::vector<double> f_up;
@@ -757,6 +765,11 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
       }
       lane_binned.x.push_back(x / static_cast<double>(entries.size()));
       lane_binned.y.push_back(f / static_cast<double>(entries.size()));
+      // One mean per direction: both passed this bin, so the friction cancels.
+      if (entries.size() == 2) {
+        lane_balanced.x.push_back(lane_binned.x.back());
+        lane_balanced.y.push_back(lane_binned.y.back());
+      }
     }
   }
 
@@ -782,8 +795,19 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
                              ? plane.selection_m
                              : selection_map(pattern.planes[p].selection_m);
     const std::optional<double> centre =
-        detent_centre(lane_binned, guess, options.gate_search_m, options.detent_window_m);
+        detent_centre(lane_balanced, guess, options.gate_search_m, options.detent_window_m);
     if (centre) {
+      if (plane.source == PlaneSource::Engagements) {
+        plane.engagements_selection_m = plane.selection_m;
+        const double apart = std::abs(*centre - plane.selection_m);
+        if (apart > kGateDisagreementM) {
+          result.warnings.push_back(fmt::format(
+              "plane {}: the crossgate sweep puts the gate at {} and the engagements at {}, {} "
+              "apart (the sweep's is used; more than {} apart, one of them is off)",
+              plane.name, mm_precise(*centre), mm_precise(plane.selection_m), mm_precise(apart),
+              mm_precise(kGateDisagreementM)));
+        }
+      }
       plane.selection_m = *centre;
       plane.source = PlaneSource::Crossgate;
     } else if (plane.source == PlaneSource::Pattern) {

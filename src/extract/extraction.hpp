@@ -127,6 +127,9 @@ struct PlaneResult {
   double selection_m{0.0};
   std::size_t engagements{0};  // engagements in this gate
   PlaneSource source{PlaneSource::Pattern};
+  // The engagements' mean selection in the gate, where the crossgate centre
+  // was used instead (their disagreement is warned about past 0.5 mm).
+  std::optional<double> engagements_selection_m;
 };
 
 struct ExtractionResult {

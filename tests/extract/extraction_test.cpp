@@ -220,6 +220,80 @@ TEST_F(ExtractionOnC635, FitsTheCrossgateCurveToTheSweep) {
               fitted.reverse(fitted.reverse_boundary_m), 1e-9);
 }
 
+// A synthetic recording's options for one static shift of every gear.
+SyntheticOptions one_static_shift_per_gear(std::uint64_t seed) {
+  SyntheticOptions options;
+  options.seed = seed;
+  options.static_repetitions = 1;
+  options.dynamic_repetitions = 0;
+  return options;
+}
+
+// Crossgate sweeps with the selection linkage's Coulomb friction, which the
+// direction-averaged curve cancels only where both sweep directions passed:
+// near a sweep's turnaround some bins hold one direction, with the friction
+// left in them. The detent centres are taken from bins that hold both.
+TEST(Extraction, GatePositionsFromSweepsWithFrictionUseOnlyBinsBothDirectionsPassed) {
+  for (const std::string box : {"c635", "c514"}) {
+    SCOPED_TRACE(box);
+    const gearbox::GearboxProfile pattern = io::load_gearbox_profile(box);
+    SyntheticOptions options = one_static_shift_per_gear(31);
+    options.force_noise_n = 0.0;
+    options.position_noise_m = 0.0;
+    SyntheticRecording data = make_synthetic_recording(pattern, options);
+    io::Recording& rec = data.recording;
+    // 3 N of friction against the selection motion in the lane.
+    for (std::size_t i = 1; i + 1 < rec.size(); ++i) {
+      const double v = rec.selection_m[i + 1] - rec.selection_m[i - 1];
+      if (std::abs(rec.engagement_m[i]) < pattern.grid.neutral_lane_half_width_m &&
+          std::abs(v) > 1e-7) {
+        rec.force_selection_n[i] += v > 0.0 ? 3.0 : -3.0;
+      }
+    }
+    const ExtractionResult result = extract_profile({rec}, pattern);
+    for (std::size_t p = 0; p < pattern.planes.size(); ++p) {
+      SCOPED_TRACE(pattern.planes[p].name);
+      EXPECT_NEAR(result.planes[p].selection_m, data.truth.plane_selection_m[p], 0.1e-3);
+    }
+  }
+}
+
+// Where both measure a gate, the sweep's detent centre is used and the
+// engagements' mean is kept next to it; past 0.5 mm apart, a warning names
+// the plane.
+TEST(Extraction, AGateWhoseSweepAndEngagementsDisagreeIsWarnedAboutNamingThePlane) {
+  const gearbox::GearboxProfile pattern = io::load_gearbox_profile("c635");
+  SyntheticRecording data = make_synthetic_recording(pattern, one_static_shift_per_gear(32));
+  const ExtractionResult agreeing = extract_profile({data.recording}, pattern);
+  ASSERT_TRUE(agreeing.planes[2].engagements_selection_m.has_value());
+  const double apart_before_m =
+      *agreeing.planes[2].engagements_selection_m - agreeing.planes[2].selection_m;
+  ASSERT_LT(std::abs(apart_before_m), 0.0005);
+  io::Recording& rec = data.recording;
+  // The knob in the 3-4 gate 0.8 mm further off the plane the sweep shows.
+  for (std::size_t i = 0; i < rec.size(); ++i) {
+    if (std::abs(rec.engagement_m[i]) > pattern.grid.neutral_lane_half_width_m &&
+        std::abs(rec.selection_m[i]) < 0.006) {
+      rec.selection_m[i] += 0.0008;
+    }
+  }
+  const ExtractionResult result = extract_profile({rec}, pattern);
+  const PlaneResult& plane = result.planes[2];
+  ASSERT_EQ(plane.name, "3-4");
+  EXPECT_EQ(plane.source, PlaneSource::Crossgate);
+  ASSERT_TRUE(plane.engagements_selection_m.has_value());
+  EXPECT_NEAR(*plane.engagements_selection_m - plane.selection_m - apart_before_m, 0.0008, 1e-5);
+  const auto warned =
+      std::find_if(result.warnings.begin(), result.warnings.end(),
+                   [](const std::string& w) { return w.starts_with("plane 3-4:"); });
+  ASSERT_NE(warned, result.warnings.end());
+  EXPECT_NE(warned->find("the crossgate sweep puts the gate at"), std::string::npos) << *warned;
+  // The other planes agree: no warning for them.
+  for (const std::string& w : result.warnings) {
+    EXPECT_TRUE(!w.starts_with("plane ") || w.starts_with("plane 3-4:")) << w;
+  }
+}
+
 TEST(Extraction, WarnsNamingTheRecordingGearAndRepetitionThatNeverEngages) {
   const gearbox::GearboxProfile pattern = io::load_gearbox_profile("c514");
   SyntheticOptions options;
