@@ -21,7 +21,7 @@
 #include "io/gearbox_loader.hpp"
 #include "io/recording.hpp"
 #include "progress_bar.hpp"
-#include "session/replay.hpp"
+#include "validation/replay.hpp"
 
 namespace gearshift::app {
 namespace {
@@ -30,7 +30,7 @@ struct ValidateArgs {
   std::string profile;
   std::string recording;
   std::string rendered_path;
-  session::ReplayOptions options;
+  validation::ReplayOptions options;
   double max_rms_percent{0.0};
   double max_travel_rms_percent{0.0};
   bool json{false};
@@ -49,8 +49,8 @@ void print_metric(const char* name, const std::optional<double>& recorded,
 }
 
 // A gear metric with its difference in percent, marked "*" above what a
-// driver can tell apart (session::kDiscriminationThresholdPercent).
-void print_metric(const session::MetricComparison& m) {
+// driver can tell apart (validation::kDiscriminationThresholdPercent).
+void print_metric(const validation::MetricComparison& m) {
   const bool millimetres = m.key == "free_play_m";
   const int decimals = m.key == "sync_impulse_n_s" || m.key == "effort_j" ? 3
                        : m.key == "second_bump_ratio" || millimetres      ? 2
@@ -59,22 +59,22 @@ void print_metric(const session::MetricComparison& m) {
   const std::string error =
       m.error_percent
           ? fmt::format("{:.1f}{}", *m.error_percent,
-                        *m.error_percent > session::kDiscriminationThresholdPercent ? " *" : "")
+                        *m.error_percent > validation::kDiscriminationThresholdPercent ? " *" : "")
           : std::string("-");
   fmt::print("    {:<28} {:>10} {:>10} {:>10}\n", m.name,
              value_or_dash(m.recorded, scale, decimals), value_or_dash(m.rendered, scale, decimals),
              error);
 }
 
-void print_report(const session::Validation& v, const ValidateArgs& args) {
-  const session::ValidationReport& r = v.report;
-  const session::ReplayResult& replay = v.replay;
+void print_report(const validation::Validation& v, const ValidateArgs& args) {
+  const validation::ValidationReport& r = v.report;
+  const validation::ReplayResult& replay = v.replay;
   fmt::print("validate: profile {} against {} ({} samples)\n", r.profile, r.recording, r.samples);
   fmt::print(
       "  replay on {} at {:g} Hz, stability {}, grip {} ({:.0f} N/mm, {:.0f} N s/m), seed {}\n",
       replay.device, replay.control_rate_hz, replay.stability, replay.grip,
-      args.options.grip.value_or(session::replay_grip()).stiffness_n_per_m * 1e-3,
-      args.options.grip.value_or(session::replay_grip()).damping_n_s_per_m, replay.seed);
+      args.options.grip.value_or(validation::replay_grip()).stiffness_n_per_m * 1e-3,
+      args.options.grip.value_or(validation::replay_grip()).damping_n_s_per_m, replay.seed);
   fmt::print("  knob vs recorded path: RMS {:.3f} mm, max {:.3f} mm; fault {}; violations {}\n",
              replay.rms_tracking_error_m * 1e3, replay.max_tracking_error_m * 1e3, replay.fault,
              replay.violations.total());
@@ -82,7 +82,7 @@ void print_report(const session::Validation& v, const ValidateArgs& args) {
       "  recorded force noise (estimated, removed from the RMS): selection {:.2f} N, "
       "engagement {:.2f} N\n",
       r.force_noise_n[0], r.force_noise_n[1]);
-  for (const session::GearComparison& g : r.gears) {
+  for (const validation::GearComparison& g : r.gears) {
     fmt::print(
         "\ngear {}: {} engagement{}, peak {:.1f} N, RMS {:.2f} N = {:.2f} % of peak, "
         "along the travel {:.2f} N = {:.2f} %\n"
@@ -96,18 +96,18 @@ void print_report(const session::Validation& v, const ValidateArgs& args) {
                g.branch_travel_error[0].rms_percent, g.branch_travel_error[1].rms_percent);
     fmt::print("    {:<18} {:<6} {:>8} {:>9} {:>9} {:>11} {:>9}\n", "phase", "stroke", "samples",
                "RMS [N]", "[% peak]", "travel [N]", "[% peak]");
-    for (const session::PhaseComparison& p : g.phases) {
+    for (const validation::PhaseComparison& p : g.phases) {
       fmt::print("    {:<18} {:<6} {:>8} {:9.2f} {:9.2f} {:11.2f} {:9.2f}\n",
-                 session::to_string(p.phase), session::to_string(p.stroke), p.error.samples,
+                 validation::to_string(p.phase), validation::to_string(p.stroke), p.error.samples,
                  p.error.rms_n, p.error.rms_percent, p.travel_error.rms_n,
                  p.travel_error.rms_percent);
     }
     fmt::print("    {:<28} {:>10} {:>10} {:>10}\n", "metric", "recorded", "rendered", "error [%]");
-    for (const session::MetricComparison& m : g.metrics) {
+    for (const validation::MetricComparison& m : g.metrics) {
       print_metric(m);
     }
   }
-  const session::CrossgateComparison& c = r.crossgate;
+  const validation::CrossgateComparison& c = r.crossgate;
   fmt::print(
       "\ncrossgate (neutral lane): {} samples, peak {:.1f} N, RMS {:.2f} N = {:.2f} %, along the "
       "travel {:.2f} N = {:.2f} %\n",
@@ -122,7 +122,7 @@ void print_report(const session::Validation& v, const ValidateArgs& args) {
     fmt::print("\nworst gear RMS: {:.2f} % of the gear's peak force; along the travel {:.2f} %\n",
                *r.worst_rms_percent, r.worst_travel_rms_percent.value_or(0.0));
     // The headline: what a driver feels, against what a driver can tell apart.
-    const double threshold = session::kDiscriminationThresholdPercent;
+    const double threshold = validation::kDiscriminationThresholdPercent;
     fmt::print(
         "what a driver feels (differences under {:g} % go unnoticed, Giacomin and Mackenzie "
         "2001):\n  force-travel curves: worst {:.2f} % ({}), {}\n",
@@ -199,7 +199,7 @@ void add_validate_command(CLI::App& parent, Action& action) {
       bar.update(0.0, "reading " + args->recording);
       const gearbox::GearboxProfile profile = io::load_gearbox_profile(args->profile, "--profile");
       const io::Recording recording = io::read_recording(args->recording, &g_stop_requested);
-      const session::Validation v = session::validate_profile(
+      const validation::Validation v = validation::validate_profile(
           profile, recording, args->options,
           [&bar](double fraction, std::string_view stage) { bar.update(fraction, stage); },
           &g_stop_requested);
@@ -214,7 +214,7 @@ void add_validate_command(CLI::App& parent, Action& action) {
           *v.report.worst_travel_rms_percent > args->max_travel_rms_percent;
       const bool exceeded = exceeded_time || exceeded_travel;
       if (args->json) {
-        nlohmann::json j = session::to_json(v.report);
+        nlohmann::json j = validation::to_json(v.report);
         j["replay"] = {{"device", v.replay.device},
                        {"control_rate_hz", v.replay.control_rate_hz},
                        {"stability", v.replay.stability},
@@ -245,7 +245,7 @@ void add_validate_command(CLI::App& parent, Action& action) {
         std::fprintf(stderr, "gearshift: warning: the replay ended in a latched fault (%s)\n",
                      v.replay.fault.c_str());
       }
-      if (const std::string other = session::another_gearbox_warning(v.report); !other.empty()) {
+      if (const std::string other = validation::another_gearbox_warning(v.report); !other.empty()) {
         std::fprintf(stderr, "gearshift: warning: %s\n", other.c_str());
       }
       if (!v.report.worst_rms_percent) {

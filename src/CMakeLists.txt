@@ -10,7 +10,8 @@
 #   core <- cia402 (CiA 402 drives) <- app;  akd (the Kollmorgen AKD's profile, no dependencies)
 #   ethercat_master, cia402, akd, device, sim <- ethercat_device (the lever on two AKDs)
 #   ethercat_sim, cia402, akd, sim, session <- rig (the simulated rig) <- app
-#   session <- serve (the dashboard's HTTP server) <- app;  session, extract <- report <- app
+#   session <- validation (replay and shift-quality metrics) <- app
+#   session <- serve (the dashboard's HTTP server) <- app;  validation, extract <- report <- app
 add_library(gearshift_core INTERFACE)
 target_link_libraries(gearshift_core INTERFACE gearshift_options)
 
@@ -59,6 +60,7 @@ add_subdirectory(sim)
 add_subdirectory(control)
 add_subdirectory(io)
 add_subdirectory(session)
+add_subdirectory(validation)
 add_subdirectory(ethercat)
 add_subdirectory(ethercat_master)
 add_subdirectory(ethercat_sim)
@@ -69,7 +71,7 @@ add_subdirectory(rig)
 
 file(GLOB GEARSHIFT_EXTRACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/extract/*.cpp)
 add_library(gearshift_extract STATIC ${GEARSHIFT_EXTRACT_SOURCES})
-target_link_libraries(gearshift_extract PUBLIC gearshift_fit gearshift_io gearshift_session fmt::fmt)
+target_link_libraries(gearshift_extract PUBLIC gearshift_fit gearshift_io fmt::fmt)
 
 # The dashboard: its own HTTP server (serve/http_server.hpp) and the page it
 # serves, embedded from web/dashboard/.
@@ -90,6 +92,6 @@ gearshift_embed_files(GEARSHIFT_REPORT_SCRIPTS_CPP HEADER report/report_scripts.
   FILES ${GEARSHIFT_REPORT_SCRIPTS})
 file(GLOB GEARSHIFT_REPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/report/*.cpp)
 add_library(gearshift_report STATIC ${GEARSHIFT_REPORT_SOURCES} ${GEARSHIFT_REPORT_SCRIPTS_CPP})
-target_link_libraries(gearshift_report PUBLIC gearshift_session gearshift_extract
+target_link_libraries(gearshift_report PUBLIC gearshift_validation gearshift_extract
   nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(gearshift_report PUBLIC GEARSHIFT_VERSION="${PROJECT_VERSION}")

@@ -30,9 +30,10 @@ endfunction()
 # trees, not in the TSan tree, where they were half of its time (make test's
 # CI budget). The modules with threads are tested in all three. `report`
 # reads a stop flag that a signal handler sets, and starts no thread either.
+# `validation` replays on the simulation session, which starts no thread.
 # The TSan test preset (CMakePresets.json) leaves out, for the same reason,
-# the tests of commands that start no thread in modules that do: replay
-# (Validation.*), and the CLI's extract, validate and stability commands.
+# the tests of commands that start no thread in modules that do: the CLI's
+# extract, validate and stability commands.
 if(NOT GEARSHIFT_SANITIZE_THREAD)
   add_subdirectory(report)
   add_subdirectory(kinematics)
@@ -44,6 +45,7 @@ if(NOT GEARSHIFT_SANITIZE_THREAD)
   add_subdirectory(fit)
   add_subdirectory(physics)
   add_subdirectory(extract)
+  add_subdirectory(validation)
   add_subdirectory(cia402)
   add_subdirectory(akd)
   add_subdirectory(rig)

@@ -16,12 +16,12 @@
 #include "gearbox/state_machines.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
-#include "session/replay.hpp"
-#include "session/shift_quality.hpp"
 #include "session/simulation_session.hpp"
 #include "session/stability_experiments.hpp"
 #include "stability/method_factory.hpp"
 #include "stability/port_energy.hpp"
+#include "validation/replay.hpp"
+#include "validation/shift_quality.hpp"
 
 namespace gearshift::report {
 namespace {
@@ -172,11 +172,12 @@ struct GearStrokes {
   int engagements{0};
 };
 
-GearStrokes gear_strokes(const io::Recording& recording, const session::Segmentation& segmentation,
-                         std::size_t gear_index, int direction) {
+GearStrokes gear_strokes(const io::Recording& recording,
+                         const validation::Segmentation& segmentation, std::size_t gear_index,
+                         int direction) {
   GearStrokes out;
   std::size_t total = 0;
-  for (const session::Engagement& e : segmentation.engagements) {
+  for (const validation::Engagement& e : segmentation.engagements) {
     if (e.gear == gear_index) {
       total += e.end - e.begin + 1;
     }
@@ -184,7 +185,7 @@ GearStrokes gear_strokes(const io::Recording& recording, const session::Segmenta
   const std::size_t stride =
       total <= kMaxGearPoints ? 1 : (total + kMaxGearPoints - 1) / kMaxGearPoints;
   int index = 0;
-  for (const session::Engagement& e : segmentation.engagements) {
+  for (const validation::Engagement& e : segmentation.engagements) {
     if (e.gear != gear_index) {
       continue;
     }
@@ -216,9 +217,9 @@ GearStrokes gear_strokes(const io::Recording& recording, const session::Segmenta
   return out;
 }
 
-const session::GearMetrics* find_metrics(const session::ShiftQuality& quality,
-                                         const std::string& gear) {
-  for (const session::GearMetrics& m : quality.gears) {
+const validation::GearMetrics* find_metrics(const validation::ShiftQuality& quality,
+                                            const std::string& gear) {
+  for (const validation::GearMetrics& m : quality.gears) {
     if (m.gear == gear) {
       return &m;
     }
@@ -234,7 +235,7 @@ json difference_json(const CurveDifference& d) {
 }
 
 json windows_json(const gearbox::GearProfile& gear, const gearbox::VirtualGrid& grid) {
-  const session::PhaseWindows w = session::phase_windows(gear, grid);
+  const validation::PhaseWindows w = validation::phase_windows(gear, grid);
   return {{"lane_m", w.lane_m},
           {"sync_from_m", w.sync_from_m},
           {"sync_to_m", w.sync_to_m},
@@ -415,7 +416,7 @@ json gear_section(const ReportInputs& inputs) {
   }
   const gearbox::GearboxProfile& profile = *inputs.profile;
   const io::Recording log = to_recording(inputs.log);
-  const session::Segmentation log_segments = session::segment_recording(log, profile);
+  const validation::Segmentation log_segments = validation::segment_recording(log, profile);
   // What the device rendered, in the operator's sign (the force a hand must
   // apply to balance it): the load cell adds the hand's own dynamics to it,
   // which for the simulated operator's anticipating grip is large.
@@ -424,13 +425,13 @@ json gear_section(const ReportInputs& inputs) {
     rendered.force_selection_n[i] = -inputs.log.commanded_force_selection_n[i];
     rendered.force_engagement_n[i] = -inputs.log.commanded_force_engagement_n[i];
   }
-  const session::ShiftQuality log_quality =
-      session::compute_shift_quality(log, profile, log_segments);
-  std::optional<session::Segmentation> rec_segments;
-  std::optional<session::ShiftQuality> rec_quality;
+  const validation::ShiftQuality log_quality =
+      validation::compute_shift_quality(log, profile, log_segments);
+  std::optional<validation::Segmentation> rec_segments;
+  std::optional<validation::ShiftQuality> rec_quality;
   if (inputs.recording) {
-    rec_segments = session::segment_recording(*inputs.recording, profile);
-    rec_quality = session::compute_shift_quality(*inputs.recording, profile, *rec_segments);
+    rec_segments = validation::segment_recording(*inputs.recording, profile);
+    rec_quality = validation::compute_shift_quality(*inputs.recording, profile, *rec_segments);
   }
   json gears = json::array();
   json not_reached = json::array();
@@ -460,12 +461,12 @@ json gear_section(const ReportInputs& inputs) {
     entry["series"] = {{"log", from_log.strokes},
                        {"log_rendered", from_rendered.strokes},
                        {"recording", from_rec ? from_rec->strokes : json(nullptr)}};
-    const session::GearMetrics* log_metrics = find_metrics(log_quality, gear.name);
-    const session::GearMetrics* rec_metrics =
+    const validation::GearMetrics* log_metrics = find_metrics(log_quality, gear.name);
+    const validation::GearMetrics* rec_metrics =
         rec_quality ? find_metrics(*rec_quality, gear.name) : nullptr;
     entry["metrics"] = {
-        {"log", log_metrics != nullptr ? session::to_json(*log_metrics) : json(nullptr)},
-        {"recording", rec_metrics != nullptr ? session::to_json(*rec_metrics) : json(nullptr)}};
+        {"log", log_metrics != nullptr ? validation::to_json(*log_metrics) : json(nullptr)},
+        {"recording", rec_metrics != nullptr ? validation::to_json(*rec_metrics) : json(nullptr)}};
     if (from_rec && from_log.engagements > 0 && from_rec->engagements > 0) {
       const CurveDifference push = binned_rms_difference(from_log.push, from_rec->push);
       const CurveDifference pull = binned_rms_difference(from_log.pull, from_rec->pull);
@@ -486,8 +487,8 @@ json gear_section(const ReportInputs& inputs) {
     gears.push_back(std::move(entry));
   }
   json crossgate = {
-      {"log", session::to_json(log_quality.crossgate)},
-      {"recording", rec_quality ? session::to_json(rec_quality->crossgate) : json(nullptr)}};
+      {"log", validation::to_json(log_quality.crossgate)},
+      {"recording", rec_quality ? validation::to_json(rec_quality->crossgate) : json(nullptr)}};
   return {{"profile", profile.name},
           {"gears", gears},
           {"gears_not_reached", not_reached},

@@ -4,7 +4,7 @@
 // only draws. Sections:
 //   - gears: per gear of the profile, force vs gear coordinate s of the log
 //     (and the recording), split into push and pull strokes per engagement by
-//     session::segment_recording, the profile's push/pull curves, the phase
+//     validation::segment_recording, the profile's push/pull curves, the phase
 //     windows, the shift-quality metrics side by side and the RMS difference
 //     of the two force curves;
 //   - pattern: the virtual grid's walls (gates, neutral lane, lateral stops)

@@ -1,12 +1,11 @@
 add_library(gearshift_session STATIC simulation_session.cpp stability_experiments.cpp
   ripple_identification.cpp
-  recorder.cpp replay.cpp shift_quality.cpp live_session.cpp session_tracker.cpp
+  recorder.cpp live_session.cpp session_tracker.cpp
   penetration_attribution.cpp
   device_session.cpp ethercat_bus_device.cpp)
 target_link_libraries(gearshift_session PUBLIC gearshift_io gearshift_sim gearshift_control
   gearshift_ethercat_device
   nlohmann_json::nlohmann_json fmt::fmt)
-# File-local names that clash with a neighbour's in a unity batch, or a class
-# holding anonymous-namespace types (live_session.cpp): compiled alone.
-set_source_files_properties(replay.cpp shift_quality.cpp live_session.cpp
+# A class holding anonymous-namespace types (live_session.cpp): compiled alone.
+set_source_files_properties(live_session.cpp
                             PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

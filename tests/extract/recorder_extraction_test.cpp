@@ -21,8 +21,8 @@
 #include "io/recording.hpp"
 #include "physics/gearbox_model.hpp"
 #include "session/recorder.hpp"
-#include "session/replay.hpp"
 #include "source_tree.hpp"
+#include "validation/replay.hpp"
 
 namespace gearshift::extract {
 namespace {
@@ -227,16 +227,16 @@ TEST(ExtractionOnRecorder, ImpulseTimedRingHalvesTheDynamicSelfValidationError) 
   for (gearbox::GearProfile& gear : by_position.gears) {
     gear.sync_impulse_n_s = 0.0;
   }
-  const auto first_gear = [](const session::Validation& v) {
+  const auto first_gear = [](const validation::Validation& v) {
     const auto g = std::find_if(v.report.gears.begin(), v.report.gears.end(),
-                                [](const session::GearComparison& c) { return c.gear == "1"; });
+                                [](const validation::GearComparison& c) { return c.gear == "1"; });
     EXPECT_NE(g, v.report.gears.end());
     return *g;
   };
-  const session::GearComparison timed =
-      first_gear(session::validate_profile(result.profile, recorded.recording));
-  const session::GearComparison positioned =
-      first_gear(session::validate_profile(by_position, recorded.recording));
+  const validation::GearComparison timed =
+      first_gear(validation::validate_profile(result.profile, recorded.recording));
+  const validation::GearComparison positioned =
+      first_gear(validation::validate_profile(by_position, recorded.recording));
   // Measured: 6.3 % against 15.4 %.
   EXPECT_LT(timed.error.rms_percent, 0.6 * positioned.error.rms_percent);
   ASSERT_TRUE(timed.recorded.sync_impulse_n_s && timed.rendered.sync_impulse_n_s &&
@@ -267,10 +267,10 @@ TEST(ExtractionOnRecorder, RenderedGateHoldsTheSelectionSpringTheRecordedHandHel
   const double recorded_lateral_n = lateral_sum_n / in_gate;
   // The bias at the 1-2 plane: 10 N preload + 1 N/mm over 19 mm.
   EXPECT_GT(recorded_lateral_n, 20.0);
-  const session::Validation v =
-      session::validate_profile(extract_first_gear_only(rec).profile, rec);
+  const validation::Validation v =
+      validation::validate_profile(extract_first_gear_only(rec).profile, rec);
   const auto gear = std::find_if(v.report.gears.begin(), v.report.gears.end(),
-                                 [](const session::GearComparison& c) { return c.gear == "1"; });
+                                 [](const validation::GearComparison& c) { return c.gear == "1"; });
   ASSERT_NE(gear, v.report.gears.end());
   // Measured: 1.2 N against 30 N held.
   EXPECT_LT(gear->across_gate.rms_n, 0.1 * recorded_lateral_n);
@@ -353,9 +353,9 @@ TEST(ExtractionOnRecorder, CurvesAcrossTheGatesSayWhetherTheSelectionSpringsActT
       EXPECT_NEAR(gear.across(0.030), held_n, 3.0);
     }
   }
-  const session::Validation v = session::validate_profile(rd6.profile, rd6_recording);
+  const validation::Validation v = validation::validate_profile(rd6.profile, rd6_recording);
   ASSERT_EQ(v.report.gears.size(), rd6.profile.gears.size());
-  for (const session::GearComparison& gear : v.report.gears) {
+  for (const validation::GearComparison& gear : v.report.gears) {
     SCOPED_TRACE("rd6 gear " + gear.gear);
     EXPECT_LT(gear.across_gate.rms_n, 0.032 * gear.peak_force_n);
   }

@@ -16,10 +16,10 @@
 
 #include "core/input_error.hpp"
 #include "io/gearbox_loader.hpp"
-#include "session/replay.hpp"
-#include "session/shift_quality.hpp"
 #include "session/simulation_session.hpp"
 #include "session/stability_experiments.hpp"
+#include "validation/replay.hpp"
+#include "validation/shift_quality.hpp"
 
 namespace report_data_test {
 
@@ -172,12 +172,12 @@ TEST_F(ReportData, RenderedSeriesAreTheCommandedForceInTheOperatorsSignAlongTheG
 TEST_F(ReportData, MetricsAreTheShiftQualityOfTheLogAlongEachGear) {
   const ReportInputs inputs = inputs_with_profile();
   const json section = gearshift::report::gear_section(inputs);
-  const gearshift::session::ShiftQuality quality = gearshift::session::compute_shift_quality(
+  const gearshift::validation::ShiftQuality quality = gearshift::validation::compute_shift_quality(
       gearshift::report::to_recording(inputs.log), *inputs.profile);
   ASSERT_EQ(quality.gears.size(), 2U);
-  for (const gearshift::session::GearMetrics& m : quality.gears) {
+  for (const gearshift::validation::GearMetrics& m : quality.gears) {
     const json& g = gear(section, m.gear);
-    EXPECT_EQ(g.at("metrics").at("log"), gearshift::session::to_json(m));
+    EXPECT_EQ(g.at("metrics").at("log"), gearshift::validation::to_json(m));
     EXPECT_TRUE(g.at("metrics").at("recording").is_null());
     EXPECT_TRUE(g.at("rms_difference").is_null());
     // A full shift through the synchronizer: a sync peak and positive effort.

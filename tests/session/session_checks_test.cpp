@@ -119,7 +119,7 @@ TEST(SessionChecks, WallsTooSoftToHoldAHandFailTheInterlock) {
   // 1 N/mm: inside the range, but the hand pushes the knob 3 mm into a wall
   // with 3 N while the device could give 136 N.
   const std::string soft =
-      with_all(testing_support::shipped_text(io::embedded_gearboxes(), "c635"),
+      with_all(gearshift::testing_support::shipped_text(io::embedded_gearboxes(), "c635"),
                "wall_stiffness_n_per_m = 60000.0", "wall_stiffness_n_per_m = 1000");
   SimulationOptions options;
   options.gearbox = write_file("soft.toml", soft);
@@ -132,7 +132,7 @@ TEST(SessionChecks, WallsTooSoftToHoldAHandFailTheInterlock) {
 TEST(SessionChecks, ADeviceThatCannotPushFailsRenderedForce) {
   // Each value in its range and the device loads, but it gives 1.5 N at the
   // knob against C635's 93 N.
-  std::string weak = testing_support::shipped_text(io::embedded_presets(), "thesis-akd");
+  std::string weak = gearshift::testing_support::shipped_text(io::embedded_presets(), "thesis-akd");
   weak = with_all(weak, "torque_constant_nm_per_a = 0.56", "torque_constant_nm_per_a = 0.01");
   weak = with_all(weak, "command_lsb_nm = 0.0012", "command_lsb_nm = 0");
   weak = with_all(weak, "ratio = 10.0", "ratio = 5");

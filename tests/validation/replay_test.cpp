@@ -9,7 +9,7 @@
 // different gearbox, or the same with a stronger synchronizer, must show a
 // clearly larger error. The metrics are checked on a synthetic recording
 // with known answers.
-#include "session/replay.hpp"
+#include "validation/replay.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -30,10 +30,10 @@
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "io/recording.hpp"
-#include "session/shift_quality.hpp"
 #include "session/simulation_session.hpp"
+#include "validation/shift_quality.hpp"
 
-namespace gearshift::session {
+namespace gearshift::validation {
 namespace {
 // Its own namespace: in a unity build this file shares a translation unit.
 namespace replay_test {
@@ -79,16 +79,17 @@ io::Recording record_session(const std::string& gearbox, const std::vector<std::
                              std::uint64_t seed) {
   const GearboxProfile profile = io::load_gearbox_profile(gearbox);
   const sim::LeverModel model = io::load_device_preset("thesis-akd");
-  SimulationOptions options{};
+  session::SimulationOptions options{};
   options.device = "thesis-akd";
   options.gearbox = gearbox;
   options.stability = "tdpa";
   options.ripple_compensation = "identify";
   options.seed = seed;
-  const double rate_hz = resolve_control_rate(model, std::nullopt);
-  SimulationRig rig(model, options, rate_hz, &profile);
+  const double rate_hz = session::resolve_control_rate(model, std::nullopt);
+  session::SimulationRig rig(model, options, rate_hz, &profile);
   sim::SimulatedOperator robot(
-      recording_grip(), sim::ManeuverPlan::compile(maneuver, shift_pattern_from(profile), Vec2{}));
+      recording_grip(),
+      sim::ManeuverPlan::compile(maneuver, session::shift_pattern_from(profile), Vec2{}));
   rig.plant().attach_load(&robot);
   rig.loop().enable(0.0);
   io::Recording recording;
@@ -800,4 +801,4 @@ TEST(ShiftQuality, LocalQuadraticSmoothingIsExactOnAParabolaWithUnevenSampling) 
 
 }  // namespace replay_test
 }  // namespace
-}  // namespace gearshift::session
+}  // namespace gearshift::validation

@@ -29,11 +29,11 @@
 #include "gearbox/gearbox_profile.hpp"
 #include "io/recording.hpp"
 #include "render/gearbox_renderer.hpp"
-#include "session/shift_quality.hpp"
 #include "sim/hand.hpp"
 #include "sim/knob_load.hpp"
+#include "validation/shift_quality.hpp"
 
-namespace gearshift::session {
+namespace gearshift::validation {
 
 // The replay grip: a stiff position servo, as a test robot replaying a path
 // with a load cell at the knob, not a human hand (assumptions, see
@@ -282,4 +282,4 @@ nlohmann::json to_json(const ValidationReport& report);
 nlohmann::json to_json(const GearMetrics& metrics);
 nlohmann::json to_json(const CrossgateMetrics& metrics);
 
-}  // namespace gearshift::session
+}  // namespace gearshift::validation

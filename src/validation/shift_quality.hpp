@@ -20,7 +20,7 @@
 #include "gearbox/gearbox_profile.hpp"
 #include "io/recording.hpp"
 
-namespace gearshift::session {
+namespace gearshift::validation {
 
 // Zero-phase smoothing of samples y(t) at any (strictly increasing) sample
 // times: a least-squares quadratic over the samples within +-half_window_s of
@@ -154,4 +154,4 @@ ShiftQuality compute_shift_quality(const io::Recording& recording,
                                    const gearbox::GearboxProfile& profile,
                                    const Segmentation& segmentation);
 
-}  // namespace gearshift::session
+}  // namespace gearshift::validation

@@ -1,4 +1,4 @@
-#include "session/shift_quality.hpp"
+#include "validation/shift_quality.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "core/statistics.hpp"
 
-namespace gearshift::session {
+namespace gearshift::validation {
 namespace {
 
 // Least-squares polynomial of degree <= 2 in tau (scaled time) through the
@@ -469,4 +469,4 @@ ShiftQuality compute_shift_quality(const io::Recording& recording,
   return out;
 }
 
-}  // namespace gearshift::session
+}  // namespace gearshift::validation

@@ -1,4 +1,4 @@
-#include "session/replay.hpp"
+#include "validation/replay.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -17,7 +17,7 @@
 #include "io/device_preset.hpp"
 #include "session/simulation_session.hpp"
 
-namespace gearshift::session {
+namespace gearshift::validation {
 
 const sim::GripPreset& replay_grip() {
   static const sim::GripPreset grip{
@@ -135,9 +135,9 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
   const std::string device =
       options.device.empty() ? std::string(io::kDefaultDevicePreset) : options.device;
   const sim::LeverModel model = io::load_device_preset(device);
-  const double rate_hz = resolve_control_rate(model, options.rate_hz);
-  check_gearbox_fits_device(profile, model);
-  const Vec2 extent = knob_reach_m(model);
+  const double rate_hz = session::resolve_control_rate(model, options.rate_hz);
+  session::check_gearbox_fits_device(profile, model);
+  const Vec2 extent = session::knob_reach_m(model);
   for (std::size_t i = 0; i < recording.size(); ++i) {
     if (std::abs(recording.selection_m[i]) > extent.x ||
         std::abs(recording.engagement_m[i]) > extent.y) {
@@ -151,7 +151,7 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
     }
   }
 
-  SimulationOptions session{};
+  session::SimulationOptions session{};
   session.device = device;
   session.rate_hz = rate_hz;
   session.seed = options.seed;
@@ -161,7 +161,7 @@ ReplayResult replay_recording(const gearbox::GearboxProfile& profile,
   // The rig's own operator is built but never attached: the replay grip
   // replaces it as the knob's load.
   session.maneuver = {"hold:0.1"};
-  SimulationRig rig(model, session, rate_hz, &profile);
+  session::SimulationRig rig(model, session, rate_hz, &profile);
 
   const sim::GripPreset grip = options.grip.value_or(replay_grip());
   const ReplayPath path = make_replay_path(recording, options);
@@ -683,4 +683,4 @@ nlohmann::json to_json(const ValidationReport& r) {
       {"metrics_within_threshold", r.metrics_within_threshold}};
 }
 
-}  // namespace gearshift::session
+}  // namespace gearshift::validation
