@@ -219,6 +219,7 @@ const GearProfile* GearboxRenderer::nearest_gear_on_side(double selection_m,
 void GearboxRenderer::update_lane_detent(const GearProfile* gear, double s_m) noexcept {
   const double hysteresis_m = profile_.grid.branch_hysteresis_m;
   if (lane_.gear != gear) {
+    const bool had_gear = lane_.gear != nullptr;
     lane_.gear = gear;
     const bool leaving_that_gear =
         previous_gear_ != kNoGear &&
@@ -232,9 +233,11 @@ void GearboxRenderer::update_lane_detent(const GearProfile* gear, double s_m) no
       lane_.play.extremum_m =
           previous_travel_ > 0 ? previous_gear_position_m_ + previous_blend_ * hysteresis_m
                                : previous_gear_position_m_ - (1.0 - previous_blend_) * hysteresis_m;
-    } else {
+    } else if (!(profile_.grid.lane_detent == gearbox::LaneDetent::Lane && had_gear)) {
       // Entering the detent from the other side of the lane or from across it:
-      // like a push from neutral.
+      // like a push from neutral. (Along a lane-wide detent the nearest gear
+      // changes half way between two planes; the travel along s goes on, so
+      // its play does: no jump between the push and the return branch.)
       lane_.play = gearbox::BranchPlay{+1, s_m};
     }
   }
@@ -307,13 +310,19 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
           0.0;
   profile_n = -(toward_reverse ? selection.reverse(selector_m) : selection.crossgate(selector_m));
   // Version 2: a gear's own curve across its gate, in place of the springs
-  // (a box whose selection springs let go in the gates, or measured).
+  // (a box whose selection springs let go in the gates, or measured). At
+  // the lane's edge it takes over from the springs where the selector is,
+  // and the springs' offset from the curve fades out over kAcrossBlendM, so
+  // a knob entering or leaving a gate off its centre meets no step.
   if (state.selection == SelectionState::InGate || state.selection == SelectionState::Locked) {
     const int in_gate = state.gear != kNoGear ? state.gear : state.engaged_gear;
     if (in_gate != kNoGear) {
       const GearProfile& gear = profile_.gears[static_cast<std::size_t>(in_gate)];
       if (!gear.across.empty()) {
-        profile_n = -gear.across(state.gear_position_m);
+        const double s_m = state.gear_position_m;
+        const double edge_m = grid.neutral_lane_half_width_m;
+        const double fade = std::clamp(1.0 - (s_m - edge_m) / kAcrossBlendM, 0.0, 1.0);
+        profile_n = -(gear.across(s_m) + fade * (-profile_n - gear.across(edge_m)));
       }
     }
   }

@@ -20,6 +20,12 @@
 
 namespace gearshift::render {
 
+// Where a gear's curve across its gate takes over from the selection springs:
+// their offset from the curve at the lane's edge fades out over this depth
+// (assumption: about the gate funnel's, a few millimetres; so the selection
+// force does not step where an off-centre knob enters or leaves the gate).
+inline constexpr double kAcrossBlendM = 0.002;
+
 struct GearboxViolations {
   std::uint32_t two_gears{0};              // more than one gear engaged (must never happen)
   std::uint32_t gate_crossing_engaged{0};  // selected plane changed while a gear was engaged

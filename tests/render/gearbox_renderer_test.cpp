@@ -263,8 +263,9 @@ TEST(GearboxRenderer, GateWallsHoldSelectionInsideAGateAndTheSelectionSpringsLea
   EXPECT_EQ(renderer.last().wall_force_n.x, 0.0);
 }
 
-TEST(GearboxRenderer, SelectionForceDoesNotStepWhereTheKnobEntersAGate) {
-  const gearbox::GearboxProfile profile = test::six_plus_reverse();
+// The selection force where the knob crosses the lane's edge into gear 1's
+// gate, at the plane and off it, is the same on both sides of the edge.
+void expect_no_step_where_the_knob_enters_gear_1s_gate(const gearbox::GearboxProfile& profile) {
   const double lane_m = profile.grid.neutral_lane_half_width_m;
   const double inside_window_m = profile.grid.gate_half_width_m - 0.0005;
   for (const double offset_m : {0.0, inside_window_m, -inside_window_m}) {
@@ -277,6 +278,10 @@ TEST(GearboxRenderer, SelectionForceDoesNotStepWhereTheKnobEntersAGate) {
     ASSERT_EQ(renderer.state().selection, SelectionState::InGate);
     EXPECT_NEAR(in_gate_n, in_lane_n, 0.01) << "offset " << offset_m;
   }
+}
+
+TEST(GearboxRenderer, SelectionForceDoesNotStepWhereTheKnobEntersAGate) {
+  expect_no_step_where_the_knob_enters_gear_1s_gate(test::six_plus_reverse());
 }
 
 TEST(GearboxRenderer, AGearsCurveAcrossItsGateReplacesTheSelectionSpringsThereOnly) {
@@ -316,6 +321,41 @@ TEST(GearboxRenderer, AGearsCurveAcrossItsGateReplacesTheSelectionSpringsThereOn
   other.reset({kPlane12_m, -0.030});
   render_at(other, {kPlane12_m, -0.030});
   EXPECT_NEAR(other.last().profile_force_n.x, -profile.selection.crossgate(kPlane12_m), 1e-9);
+}
+
+TEST(GearboxRenderer, AGearsCurveAcrossItsGateTakesOverWithoutAStepOffTheGatesCentre) {
+  gearbox::GearboxProfile profile = test::six_plus_reverse();
+  const double lane_m = profile.grid.neutral_lane_half_width_m;
+  profile.gears[kGear1].across = gearbox::Curve({lane_m, lane_m + 0.003, 0.054}, {-5.0, 0.0, 0.0},
+                                                gearbox::Interpolation::Linear, "across");
+  expect_no_step_where_the_knob_enters_gear_1s_gate(profile);
+}
+
+TEST(GearboxRenderer, ALaneWideDetentKeepsItsBranchWhereTheNearestGearChanges) {
+  gearbox::GearboxProfile profile = test::six_plus_reverse();
+  profile.grid.lane_detent = gearbox::LaneDetent::Lane;
+  ASSERT_GT(std::abs(profile.gears[kGear1].push(0.003) - profile.gears[kGear1].pull(0.003)), 1.0);
+  GearboxRenderer renderer(profile);
+  // Out of the lane's middle on gear 1's side, back a little (the return
+  // branch), then across the lane at that depth past the midpoint between
+  // 1-2 and 3-4, where gear 3 becomes the nearest (the same branches here).
+  const double mid_m = 0.5 * (kPlane12_m + kPlane34_m);
+  renderer.reset({kPlane12_m, 0.0});
+  for (double y_m = 0.0; y_m <= 0.004; y_m += kStep_m) {
+    render_at(renderer, {kPlane12_m, y_m});
+  }
+  for (double y_m = 0.004; y_m >= 0.003; y_m -= kStep_m) {
+    render_at(renderer, {kPlane12_m, y_m});
+  }
+  double before_n = 0.0;
+  for (double x_m = kPlane12_m; x_m <= mid_m + 0.002; x_m += kStep_m) {
+    const double force_y_n = render_at(renderer, {x_m, 0.003}).y;
+    if (x_m > kPlane12_m) {
+      EXPECT_NEAR(force_y_n, before_n, 1e-9) << "at x = " << x_m;
+    }
+    before_n = force_y_n;
+  }
+  EXPECT_NEAR(before_n, -profile.gears[kGear1].pull(0.003), 1e-9);
 }
 
 TEST(GearboxRenderer, LaneWideDetentsAreFeltAtTheLaneEdgeAwayFromTheGatesWindow) {
