@@ -68,7 +68,8 @@ constexpr double kMinAcrossSpanM = 0.005;
 constexpr double kAcrossMinSegmentM = 0.002;
 constexpr std::size_t kAcrossMaxSegments = 6;
 // A gate whose crossgate centre and engagements disagree by more than this
-// is reported (the acceptance bound on a gate's position, issue 21 item 1).
+// is reported (what extraction is held to for a gate's position:
+// docs/extraction.md).
 constexpr double kGateDisagreementM = 0.0005;
 // Bins with fewer samples are left out of a fit.
 constexpr std::size_t kMinSamplesPerBin = 2;
@@ -501,24 +502,26 @@ Curve make_curve(const Knots& knots, const GearboxProfile& pattern, const std::s
 // warning naming the recordings of each kind, since the branches then average
 // both and the synchronization comes from the dynamic ones only.
 std::optional<std::string> mixed_kinds_warning(const std::vector<GearResult>& gears) {
+  // Recordings in the order they first appear (the warning names them so).
+  const auto contains = [](const std::vector<std::string>& list, const std::string& name) {
+    return std::find(list.begin(), list.end(), name) != list.end();
+  };
+  const auto add_once = [&contains](std::vector<std::string>& list, const std::string& name) {
+    if (!contains(list, name)) {
+      list.push_back(name);
+    }
+  };
   std::vector<std::string> with_dynamic;
   for (const GearResult& gear : gears) {
     for (const RepetitionResult& rep : gear.repetitions) {
-      if (rep.used && rep.dynamic &&
-          std::find(with_dynamic.begin(), with_dynamic.end(), rep.recording) ==
-              with_dynamic.end()) {
-        with_dynamic.push_back(rep.recording);
+      if (rep.used && rep.dynamic) {
+        add_once(with_dynamic, rep.recording);
       }
     }
   }
   std::vector<std::string> dynamic_in;
   std::vector<std::string> static_in;
   std::vector<std::string> gears_with_both;
-  const auto add_once = [](std::vector<std::string>& list, const std::string& name) {
-    if (std::find(list.begin(), list.end(), name) == list.end()) {
-      list.push_back(name);
-    }
-  };
   for (const GearResult& gear : gears) {
     bool has_dynamic = false;
     bool has_static = false;
@@ -526,12 +529,10 @@ std::optional<std::string> mixed_kinds_warning(const std::vector<GearResult>& ge
       if (!rep.used) {
         continue;
       }
-      const bool in_dynamic_recording =
-          std::find(with_dynamic.begin(), with_dynamic.end(), rep.recording) != with_dynamic.end();
       if (rep.dynamic) {
         has_dynamic = true;
         add_once(dynamic_in, rep.recording);
-      } else if (rep.sync || !in_dynamic_recording) {
+      } else if (rep.sync || !contains(with_dynamic, rep.recording)) {
         has_static = true;
         add_once(static_in, rep.recording);
       }

@@ -47,7 +47,7 @@ std::size_t half_window_samples(const std::vector<double>& time_s, double half_w
 
 // The knob is back at the neutral rest once still within this share of the
 // lane. Friction of ~3 N against a centred neutral detent of ~5 N/mm holds it
-// up to ~0.6 mm off centre (DOMAIN.md 3), but a box whose neutral detent is a
+// up to ~0.6 mm off centre (assumption, C635-like values), but a box whose neutral detent is a
 // ridge at the lane's edge has nothing that centres the knob: it rests where
 // friction leaves it, 2.4 mm off centre in the RD6 recordings (lane 8 mm).
 constexpr double kRestBandFraction = 0.5;

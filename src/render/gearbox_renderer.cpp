@@ -308,7 +308,9 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
       !selection.reverse.empty() &&
       (selector_m - selection.reverse_boundary_m) * static_cast<double>(selection.reverse_side) >
           0.0;
-  profile_n = -(toward_reverse ? selection.reverse(selector_m) : selection.crossgate(selector_m));
+  const double springs_n =
+      toward_reverse ? selection.reverse(selector_m) : selection.crossgate(selector_m);
+  profile_n = -springs_n;
   // Version 2: a gear's own curve across its gate, in place of the springs
   // (a box whose selection springs let go in the gates, or measured). At
   // the lane's edge it takes over from the springs where the selector is,
@@ -322,7 +324,7 @@ void GearboxRenderer::selection_force(const GearboxState& state, const KnobState
         const double s_m = state.gear_position_m;
         const double edge_m = grid.neutral_lane_half_width_m;
         const double fade = std::clamp(1.0 - (s_m - edge_m) / kAcrossBlendM, 0.0, 1.0);
-        profile_n = -(gear.across(s_m) + fade * (-profile_n - gear.across(edge_m)));
+        profile_n = -(gear.across(s_m) + fade * (springs_n - gear.across(edge_m)));
       }
     }
   }

@@ -13,6 +13,8 @@
 #include "control/control_loop.hpp"
 #include "control/drivers.hpp"
 #include "control/fake_device.hpp"
+#include "gearbox/curve.hpp"
+#include "gearbox/gearbox_profile.hpp"
 #include "io/device_preset.hpp"
 #include "io/gearbox_loader.hpp"
 #include "session/live_session.hpp"
@@ -118,6 +120,22 @@ TEST(TickAllocation, ImpulseTimedSynchronizerAllocatesNothing) {
   for (gearbox::GearProfile& gear : profile.gears) {
     gear.sync_impulse_n_s = 2.0;
   }
+  run_gearbox_rig_without_allocating(profile);
+}
+
+// A format version 2 profile: every gear's curve across its gate (the
+// springs' force at the plane at the lane's edge, nothing 3 mm in) and the
+// neutral detents felt all along the lane's edge.
+TEST(TickAllocation, CurvesAcrossTheGatesAndLaneWideDetentsAllocateNothing) {
+  gearbox::GearboxProfile profile = io::load_gearbox_profile("c635");
+  profile.grid.lane_detent = gearbox::LaneDetent::Lane;
+  const double edge_m = profile.grid.neutral_lane_half_width_m;
+  for (gearbox::GearProfile& gear : profile.gears) {
+    const double at_plane_n = profile.selection.crossgate(profile.planes[gear.plane].selection_m);
+    gear.across = gearbox::Curve({edge_m, edge_m + 0.003, gear.end_stop_m}, {at_plane_n, 0.0, 0.0},
+                                 gearbox::Interpolation::Linear, "across");
+  }
+  ASSERT_EQ(profile.format_version(), 2);
   run_gearbox_rig_without_allocating(profile);
 }
 
