@@ -6,23 +6,28 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-# -O2 rather than CMake's default -O3: GCC 12's -O3 raises false -Wrestrict
-# warnings inside libstdc++'s std::string (GCC PR 105329) that -Werror turns
-# into build failures; the simulation meets its speed goal at -O2.
-set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Release flags" FORCE)
+# Static libraries that a consumer may link into a shared object (the Python
+# module, a plugin): position-independent code.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
-option(GEARSHIFT_WERROR "Treat compiler warnings as errors" ON)
+# As a subproject (add_subdirectory, FetchContent) gearshift builds its
+# libraries only, with its warnings and -Werror on its own targets alone
+# (gearshift_options is linked PRIVATE to each, at the end of this file) and
+# no variable of the parent's touched.
+option(GEARSHIFT_WERROR "Treat compiler warnings as errors (gearshift's own targets)" ${PROJECT_IS_TOP_LEVEL})
+option(GEARSHIFT_BUILD_CLI "Build the gearshift command-line program" ${PROJECT_IS_TOP_LEVEL})
+option(GEARSHIFT_INSTALL "Generate the install rules (headers, libraries, CMake package, pkg-config)" ${PROJECT_IS_TOP_LEVEL})
 option(GEARSHIFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 # ThreadSanitizer cannot be combined with AddressSanitizer, hence its own option and build tree.
 option(GEARSHIFT_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
-option(GEARSHIFT_BUILD_TESTS "Build the test suite" ON)
+option(GEARSHIFT_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 # The test executables and the CLI compile their sources in batches (CMake's
 # unity build): GoogleTest and CLI11 are parsed once per batch (make test
 # builds three trees on 2 cores). clang-tidy still lints every file of the CLI
 # (it infers a file's flags from its target's unity source); the library is
 # not batched.
 option(GEARSHIFT_UNITY_BUILD "Batch the CLI's and the tests' sources into fewer translation units" ON)
-option(GEARSHIFT_BUILD_BENCH "Build the benchmarks" ON)
+option(GEARSHIFT_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
@@ -30,10 +35,16 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
 
+# The build flags of gearshift's own targets: never a usage requirement of a
+# library (a consumer keeps its own warnings and optimization flags).
 add_library(gearshift_options INTERFACE)
 target_compile_options(gearshift_options INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Woverloaded-virtual
-  -Wold-style-cast -Wimplicit-fallthrough)
+  -Wold-style-cast -Wimplicit-fallthrough
+  # -O2 after CMake's Release -O3 (the last -O wins): GCC 12's -O3 raises false
+  # -Wrestrict warnings inside libstdc++'s std::string (GCC PR 105329) that
+  # -Werror turns into build failures; the simulation meets its speed goal at -O2.
+  $<$<CONFIG:Release>:-O2>)
 if(GEARSHIFT_WERROR)
   target_compile_options(gearshift_options INTERFACE -Werror)
 endif()
@@ -59,13 +70,12 @@ if(GEARSHIFT_SANITIZE_THREAD)
   endif()
   # -Wno-maybe-uninitialized: at -O1 with TSan's instrumentation GCC 12 raises false
   # "may be used uninitialized" warnings on the payload of an empty std::optional
-  # (GCC PR 80635, src/session/ripple_identification.cpp); the release and ASan builds
+  # (GCC PR 80635, src/gearshift/session/ripple_identification.cpp); the release and ASan builds
   # still enforce the warning with -Werror.
   target_compile_options(gearshift_options INTERFACE
     -fsanitize=thread -fno-omit-frame-pointer -Wno-maybe-uninitialized)
   target_link_options(gearshift_options INTERFACE -fsanitize=thread)
 endif()
-target_include_directories(gearshift_options INTERFACE ${PROJECT_SOURCE_DIR}/src)
 
 # The libraries compile in unity batches too: make test compiles src/ in three
 # trees (optimized, ASan+UBSan, TSan) on 2 cores, and every source parses the
@@ -78,9 +88,14 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(EmbedFiles)
 
-add_subdirectory(src)
-add_subdirectory(app)
+add_subdirectory(src/gearshift)
+if(GEARSHIFT_BUILD_CLI)
+  add_subdirectory(app)
+endif()
 
+if(GEARSHIFT_BUILD_TESTS AND NOT GEARSHIFT_BUILD_CLI)
+  message(FATAL_ERROR "GEARSHIFT_BUILD_TESTS needs GEARSHIFT_BUILD_CLI: the tests run the CLI")
+endif()
 if(GEARSHIFT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -90,4 +105,29 @@ endif()
 if(GEARSHIFT_BUILD_BENCH AND NOT GEARSHIFT_SANITIZE AND NOT GEARSHIFT_SANITIZE_THREAD)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+
+# Every target gearshift defines (libraries, the CLI, tests, benchmarks) is
+# built with gearshift_options, privately: BUILD_INTERFACE keeps it out of the
+# installed package, and a PRIVATE link of a static library carries only its
+# link options (the sanitizers') to what links it.
+function(gearshift_own_targets out_var dir)
+  get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(sub IN LISTS subdirs)
+    gearshift_own_targets(sub_targets ${sub})
+    list(APPEND targets ${sub_targets})
+  endforeach()
+  set(${out_var} ${targets} PARENT_SCOPE)
+endfunction()
+gearshift_own_targets(GEARSHIFT_TARGETS ${PROJECT_SOURCE_DIR})
+foreach(target IN LISTS GEARSHIFT_TARGETS)
+  get_target_property(type ${target} TYPE)
+  if(type MATCHES "^(STATIC_LIBRARY|SHARED_LIBRARY|MODULE_LIBRARY|EXECUTABLE)$")
+    target_link_libraries(${target} PRIVATE $<BUILD_INTERFACE:gearshift_options>)
+  endif()
+endforeach()
+
+if(GEARSHIFT_INSTALL)
+  include(GearshiftInstall)
 endif()

@@ -53,7 +53,15 @@ check-format:
 # benchmarks: -O2 raises warnings of its own), then every test under
 # AddressSanitizer + UBSan and again under ThreadSanitizer. The optimized
 # tests (the randomized ones at their full counts) are `make test-release`.
-test: check-format lint build-cli test-asan test-tsan
+# Between them, a program of another project built against the installed
+# library (make test-consumer).
+test: check-format lint build-cli test-consumer test-asan test-tsan
+
+# gearshift installed into a temporary prefix and used by another project:
+# find_package, pkg-config and add_subdirectory (scripts/test-consumer.sh).
+.PHONY: test-consumer
+test-consumer: build-cli
+	@bash scripts/test-consumer.sh build
 
 demo: build-cli
 	@mkdir -p out

@@ -8,8 +8,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "core/input_error.hpp"
-#include "core/value_range.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/value_range.hpp"
 
 namespace gearshift::app {
 

@@ -5,9 +5,9 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
-#include "core/constants.hpp"
-#include "io/device_preset.hpp"
-#include "sim/lever_model.hpp"
+#include "gearshift/core/constants.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/sim/lever_model.hpp"
 
 namespace gearshift::app {
 namespace {

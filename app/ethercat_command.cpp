@@ -21,21 +21,21 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "cia402/statusword.hpp"
 #include "commands.hpp"
-#include "core/input_error.hpp"
-#include "ethercat/coe_value.hpp"
-#include "ethercat/mailbox.hpp"
-#include "ethercat/raw_socket_transport.hpp"
-#include "ethercat/transport.hpp"
-#include "ethercat_master/error.hpp"
-#include "ethercat_master/master.hpp"
-#include "ethercat_master/state_machine.hpp"
-#include "ethercat_sim/fault_injection.hpp"
-#include "ethercat_sim/generic_slave.hpp"
-#include "ethercat_sim/slave_chain.hpp"
-#include "ethercat_sim/wire_runner.hpp"
-#include "realtime/realtime_thread.hpp"
+#include "gearshift/cia402/statusword.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/ethercat/coe_value.hpp"
+#include "gearshift/ethercat/mailbox.hpp"
+#include "gearshift/ethercat/raw_socket_transport.hpp"
+#include "gearshift/ethercat/transport.hpp"
+#include "gearshift/ethercat_master/error.hpp"
+#include "gearshift/ethercat_master/master.hpp"
+#include "gearshift/ethercat_master/state_machine.hpp"
+#include "gearshift/ethercat_sim/fault_injection.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
+#include "gearshift/ethercat_sim/slave_chain.hpp"
+#include "gearshift/ethercat_sim/wire_runner.hpp"
+#include "gearshift/realtime/realtime_thread.hpp"
 
 namespace gearshift::app {
 namespace {

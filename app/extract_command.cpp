@@ -18,14 +18,14 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "core/input_error.hpp"
-#include "extract/extraction.hpp"
-#include "extract/segmentation.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/command_files.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/gearbox_writer.hpp"
-#include "io/recording.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/extract/extraction.hpp"
+#include "gearshift/extract/segmentation.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/command_files.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_writer.hpp"
+#include "gearshift/io/recording.hpp"
 #include "progress_bar.hpp"
 
 namespace gearshift::app {

@@ -14,12 +14,12 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "core/input_error.hpp"
-#include "core/statistics.hpp"
-#include "fit/monotone_cubic_fit.hpp"
-#include "fit/piecewise_linear_fit.hpp"
-#include "fit/segment_count.hpp"
-#include "io/csv_table.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/statistics.hpp"
+#include "gearshift/fit/monotone_cubic_fit.hpp"
+#include "gearshift/fit/piecewise_linear_fit.hpp"
+#include "gearshift/fit/segment_count.hpp"
+#include "gearshift/io/csv_table.hpp"
 
 namespace gearshift::app {
 namespace {

@@ -9,11 +9,11 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "session/simulation_session.hpp"
-#include "sim/lever_model.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/session/simulation_session.hpp"
+#include "gearshift/sim/lever_model.hpp"
 
 namespace gearshift::app {
 namespace {

@@ -15,13 +15,13 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "control/clock.hpp"
-#include "control/drivers.hpp"
-#include "control/timing_stats.hpp"
-#include "core/input_error.hpp"
-#include "io/device_preset.hpp"
-#include "realtime/realtime_thread.hpp"
-#include "session/simulation_session.hpp"
+#include "gearshift/control/clock.hpp"
+#include "gearshift/control/drivers.hpp"
+#include "gearshift/control/timing_stats.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/realtime/realtime_thread.hpp"
+#include "gearshift/session/simulation_session.hpp"
 
 namespace gearshift::app {
 namespace {

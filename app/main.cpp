@@ -7,9 +7,9 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
-#include "control/stop_signal.hpp"
-#include "core/input_error.hpp"
-#include "core/stopped.hpp"
+#include "gearshift/control/stop_signal.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/stopped.hpp"
 
 namespace gearshift::app {
 

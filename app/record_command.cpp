@@ -11,12 +11,12 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "core/input_error.hpp"
-#include "io/command_files.hpp"
-#include "io/recording.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/command_files.hpp"
+#include "gearshift/io/recording.hpp"
+#include "gearshift/session/recorder.hpp"
+#include "gearshift/sim/hand.hpp"
 #include "progress_bar.hpp"
-#include "session/recorder.hpp"
-#include "sim/hand.hpp"
 
 namespace gearshift::app {
 namespace {

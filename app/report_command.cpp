@@ -3,7 +3,7 @@
 // log: force vs position per gear, the knob path over the shift pattern,
 // force and position over time, the stability experiments on the log's
 // device and the shift-quality metrics, next to a recording if given
-// (docs/report.md). The data is computed here (src/report/report_data.hpp);
+// (docs/report.md). The data is computed here (src/gearshift/report/report_data.hpp);
 // Debian's python3 with matplotlib draws it.
 #include <algorithm>
 #include <chrono>
@@ -16,15 +16,15 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "core/input_error.hpp"
-#include "core/stopped.hpp"
-#include "io/command_files.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "report/report_data.hpp"
-#include "report/report_writer.hpp"
-#include "sim/hand.hpp"
-#include "stability/method_factory.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/stopped.hpp"
+#include "gearshift/io/command_files.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/report/report_data.hpp"
+#include "gearshift/report/report_writer.hpp"
+#include "gearshift/sim/hand.hpp"
+#include "gearshift/stability/method_factory.hpp"
 
 namespace gearshift::app {
 namespace {

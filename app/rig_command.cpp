@@ -17,15 +17,15 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "ethercat/raw_socket_transport.hpp"
-#include "ethercat/transport.hpp"
-#include "ethercat_sim/wire_runner.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "realtime/realtime_thread.hpp"
-#include "rig/rig_fault.hpp"
-#include "rig/rig_session.hpp"
-#include "sim/hand.hpp"
+#include "gearshift/ethercat/raw_socket_transport.hpp"
+#include "gearshift/ethercat/transport.hpp"
+#include "gearshift/ethercat_sim/wire_runner.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/realtime/realtime_thread.hpp"
+#include "gearshift/rig/rig_fault.hpp"
+#include "gearshift/rig/rig_session.hpp"
+#include "gearshift/sim/hand.hpp"
 
 namespace gearshift::app {
 namespace {

@@ -9,10 +9,10 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "io/command_files.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "session/device_session.hpp"
+#include "gearshift/io/command_files.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/session/device_session.hpp"
 
 namespace gearshift::app {
 namespace {

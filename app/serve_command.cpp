@@ -15,19 +15,19 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "control/stop_signal.hpp"
-#include "control/timing_stats.hpp"
-#include "core/input_error.hpp"
-#include "io/command_files.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "realtime/realtime_thread.hpp"
-#include "serve/dashboard_server.hpp"
-#include "serve/host_policy.hpp"
-#include "session/device_session.hpp"
-#include "session/live_session.hpp"
-#include "session/simulation_session.hpp"
-#include "sim/hand.hpp"
+#include "gearshift/control/stop_signal.hpp"
+#include "gearshift/control/timing_stats.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/command_files.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/realtime/realtime_thread.hpp"
+#include "gearshift/serve/dashboard_server.hpp"
+#include "gearshift/serve/host_policy.hpp"
+#include "gearshift/session/device_session.hpp"
+#include "gearshift/session/live_session.hpp"
+#include "gearshift/session/simulation_session.hpp"
+#include "gearshift/sim/hand.hpp"
 
 namespace gearshift::app {
 namespace {

@@ -9,13 +9,13 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "io/command_files.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "realtime/realtime_thread.hpp"
-#include "session/simulation_session.hpp"
-#include "sim/hand.hpp"
-#include "sim/shift_pattern.hpp"
+#include "gearshift/io/command_files.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/realtime/realtime_thread.hpp"
+#include "gearshift/session/simulation_session.hpp"
+#include "gearshift/sim/hand.hpp"
+#include "gearshift/sim/shift_pattern.hpp"
 
 namespace gearshift::app {
 namespace {

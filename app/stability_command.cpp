@@ -13,15 +13,15 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "core/input_error.hpp"
-#include "io/command_files.hpp"
-#include "io/device_preset.hpp"
-#include "session/simulation_session.hpp"
-#include "session/stability_experiments.hpp"
-#include "sim/hand.hpp"
-#include "stability/method_factory.hpp"
-#include "stability/passivity_check.hpp"
-#include "stability/port_energy.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/command_files.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/session/simulation_session.hpp"
+#include "gearshift/session/stability_experiments.hpp"
+#include "gearshift/sim/hand.hpp"
+#include "gearshift/stability/method_factory.hpp"
+#include "gearshift/stability/passivity_check.hpp"
+#include "gearshift/stability/port_energy.hpp"
 
 namespace gearshift::app {
 namespace {

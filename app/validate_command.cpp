@@ -15,13 +15,13 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "core/input_error.hpp"
-#include "io/command_files.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/recording.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/command_files.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/recording.hpp"
+#include "gearshift/validation/replay.hpp"
 #include "progress_bar.hpp"
-#include "validation/replay.hpp"
 
 namespace gearshift::app {
 namespace {

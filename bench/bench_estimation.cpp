@@ -14,9 +14,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include "core/constants.hpp"
-#include "estimation/estimator_factory.hpp"
-#include "estimation/velocity_estimator.hpp"
+#include "gearshift/core/constants.hpp"
+#include "gearshift/estimation/estimator_factory.hpp"
+#include "gearshift/estimation/velocity_estimator.hpp"
 
 namespace {
 

@@ -15,9 +15,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include "ethercat/frame.hpp"
-#include "ethercat/registers.hpp"
-#include "ethercat/wire.hpp"
+#include "gearshift/ethercat/frame.hpp"
+#include "gearshift/ethercat/registers.hpp"
+#include "gearshift/ethercat/wire.hpp"
 
 namespace {
 

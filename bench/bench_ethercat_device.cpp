@@ -22,13 +22,13 @@
 
 #include <benchmark/benchmark.h>
 
-#include "ethercat/frame.hpp"
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat_device/ethercat_device.hpp"
-#include "ethercat_master/master.hpp"
-#include "ethercat_sim/slave_chain.hpp"
-#include "io/device_preset.hpp"
-#include "rig/simulated_akd.hpp"
+#include "gearshift/ethercat/frame.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat_device/ethercat_device.hpp"
+#include "gearshift/ethercat_master/master.hpp"
+#include "gearshift/ethercat_sim/slave_chain.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/rig/simulated_akd.hpp"
 
 namespace {
 

@@ -13,9 +13,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include "core/random.hpp"
-#include "fit/monotone_cubic_fit.hpp"
-#include "fit/piecewise_linear_fit.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/fit/monotone_cubic_fit.hpp"
+#include "gearshift/fit/piecewise_linear_fit.hpp"
 
 namespace {
 

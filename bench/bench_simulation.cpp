@@ -18,11 +18,11 @@
 
 #include <benchmark/benchmark.h>
 
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "kinematics/spherical_lever.hpp"
-#include "render/gearbox_renderer.hpp"
-#include "session/simulation_session.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/kinematics/spherical_lever.hpp"
+#include "gearshift/render/gearbox_renderer.hpp"
+#include "gearshift/session/simulation_session.hpp"
 
 namespace {
 

@@ -13,9 +13,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include "io/device_preset.hpp"
-#include "session/simulation_session.hpp"
-#include "stability/method_factory.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/session/simulation_session.hpp"
+#include "gearshift/stability/method_factory.hpp"
 
 namespace {
 

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "io/embedded_presets.hpp"
+#include "gearshift/io/embedded_presets.hpp"
 
 namespace gearshift::testing_support {
 

@@ -1,7 +1,7 @@
 // The AKD profile: the 0x60C2 encoding both ways, the unit conversions
 // (rounding, clamping, non-finite input), the fault texts and CiA 301 error
 // code classes.
-#include "akd/akd_profile.hpp"
+#include "gearshift/akd/akd_profile.hpp"
 
 #include <array>
 #include <cmath>

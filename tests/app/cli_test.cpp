@@ -22,11 +22,11 @@
 #include <unistd.h>
 
 #include "cli_process.hpp"
-#include "control/fault.hpp"
-#include "core/statistics.hpp"
-#include "io/csv_table.hpp"
-#include "io/fault_dump.hpp"
-#include "io/recording.hpp"
+#include "gearshift/control/fault.hpp"
+#include "gearshift/core/statistics.hpp"
+#include "gearshift/io/csv_table.hpp"
+#include "gearshift/io/fault_dump.hpp"
+#include "gearshift/io/recording.hpp"
 #include "source_tree.hpp"
 
 namespace {

@@ -27,9 +27,9 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_process.hpp"
-#include "control/telemetry.hpp"
 #include "ethercat/shell_command.hpp"
-#include "io/fault_dump.hpp"
+#include "gearshift/control/telemetry.hpp"
+#include "gearshift/io/fault_dump.hpp"
 #include "scratch_directory.hpp"
 #include "source_tree.hpp"
 

@@ -16,8 +16,8 @@
 #include <unistd.h>
 
 #include "cli_process.hpp"
-#include "control/fault.hpp"
-#include "io/fault_dump.hpp"
+#include "gearshift/control/fault.hpp"
+#include "gearshift/io/fault_dump.hpp"
 #include "serve/raw_client.hpp"
 
 namespace gearshift::serve_safety_test {

@@ -11,8 +11,8 @@
 #include <unistd.h>
 
 #include "cli_process.hpp"
+#include "gearshift/io/embedded_presets.hpp"
 #include "input_error_text.hpp"
-#include "io/embedded_presets.hpp"
 #include "shipped_files.hpp"
 
 namespace gearshift::app_value_bounds {

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
-#include "cia402/axis.hpp"
-#include "cia402/drive_state_machine.hpp"
+#include "gearshift/cia402/axis.hpp"
+#include "gearshift/cia402/drive_state_machine.hpp"
 
 namespace gearshift::cia402::alloc_test {
 

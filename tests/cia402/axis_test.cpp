@@ -3,7 +3,7 @@
 // hand): one confirmed transition per cycle, zero torque until Operation
 // enabled is settled with the mode displayed, faults reset only on request
 // with the edge held, STO, quick stop, timeouts and disable.
-#include "cia402/axis.hpp"
+#include "gearshift/cia402/axis.hpp"
 
 #include <algorithm>
 #include <cstdint>
@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include "cia402/drive_state_machine.hpp"
+#include "gearshift/cia402/drive_state_machine.hpp"
 
 namespace gearshift::cia402 {
 namespace {

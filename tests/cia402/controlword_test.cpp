@@ -1,7 +1,7 @@
 // The controlword as a drive reads it: the command coding table of
 // IEC 61800-7-201 / CiA 402 part 2 (bits 7, 3, 2, 1, 0; "x" bits and the
 // bits outside the command ignored).
-#include "cia402/controlword.hpp"
+#include "gearshift/cia402/controlword.hpp"
 
 #include <cstdint>
 

@@ -2,7 +2,7 @@
 // CiA 402 part 2: each numbered transition with its command, with drives
 // that take 0, 1 and 5 cycles per transition; power-on, fault reaction and
 // reset, quick-stop option codes, modes of operation, STO, status bits.
-#include "cia402/drive_state_machine.hpp"
+#include "gearshift/cia402/drive_state_machine.hpp"
 
 #include <cstdint>
 #include <vector>

@@ -1,7 +1,7 @@
 // The statusword codec against the state table of IEC 61800-7-201 /
 // CiA 402 part 2: every state decodes from its pattern whatever the bits
 // the table marks "x" and the bits outside the state bits say.
-#include "cia402/statusword.hpp"
+#include "gearshift/cia402/statusword.hpp"
 
 #include <array>
 #include <cstdint>

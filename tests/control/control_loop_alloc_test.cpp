@@ -10,15 +10,15 @@
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
-#include "control/control_loop.hpp"
-#include "control/drivers.hpp"
 #include "control/fake_device.hpp"
-#include "gearbox/curve.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "session/live_session.hpp"
-#include "session/simulation_session.hpp"
+#include "gearshift/control/control_loop.hpp"
+#include "gearshift/control/drivers.hpp"
+#include "gearshift/gearbox/curve.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/session/live_session.hpp"
+#include "gearshift/session/simulation_session.hpp"
 
 using gearshift::testing_support::CountAllocations;
 

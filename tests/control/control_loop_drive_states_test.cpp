@@ -5,8 +5,8 @@
 
 #include <gtest/gtest.h>
 
-#include "control/control_loop.hpp"
 #include "control/fake_device.hpp"
+#include "gearshift/control/control_loop.hpp"
 
 namespace gearshift::control {
 namespace {

@@ -1,4 +1,4 @@
-#include "control/control_loop.hpp"
+#include "gearshift/control/control_loop.hpp"
 
 #include <algorithm>
 #include <atomic>

@@ -1,4 +1,4 @@
-#include "control/drivers.hpp"
+#include "gearshift/control/drivers.hpp"
 
 #include <algorithm>
 #include <cstddef>

@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "control/clock.hpp"
-#include "device/device.hpp"
-#include "render/renderer.hpp"
+#include "gearshift/control/clock.hpp"
+#include "gearshift/device/device.hpp"
+#include "gearshift/render/renderer.hpp"
 
 namespace gearshift::testing_support {
 

@@ -4,7 +4,7 @@
 // lookahead, the rotor-angle bookkeeping and input validation. The
 // identification on the simulated plant (acceptance T7) is in
 // tests/session/ripple_identification_test.cpp.
-#include "control/ripple_compensation.hpp"
+#include "gearshift/control/ripple_compensation.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -13,9 +13,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/constants.hpp"
-#include "core/input_error.hpp"
-#include "core/random.hpp"
+#include "gearshift/core/constants.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
 
 namespace gearshift::control {
 namespace {

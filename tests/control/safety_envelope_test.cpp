@@ -1,4 +1,4 @@
-#include "control/safety_envelope.hpp"
+#include "gearshift/control/safety_envelope.hpp"
 
 #include <cmath>
 #include <limits>
@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/random.hpp"
+#include "gearshift/core/random.hpp"
 
 namespace gearshift::control {
 namespace {

@@ -12,14 +12,14 @@
 #include <gtest/gtest.h>
 
 #include "blocking_call_counter.hpp"
-#include "control/control_loop.hpp"
-#include "control/drivers.hpp"
 #include "control/fake_device.hpp"
-#include "device/fault_injector.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "render/gearbox_renderer.hpp"
-#include "session/simulation_session.hpp"
+#include "gearshift/control/control_loop.hpp"
+#include "gearshift/control/drivers.hpp"
+#include "gearshift/device/fault_injector.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/render/gearbox_renderer.hpp"
+#include "gearshift/session/simulation_session.hpp"
 
 namespace gearshift {
 namespace {

@@ -1,4 +1,4 @@
-#include "control/timing_stats.hpp"
+#include "gearshift/control/timing_stats.hpp"
 
 #include <algorithm>
 #include <cmath>

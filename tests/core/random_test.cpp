@@ -1,4 +1,4 @@
-#include "core/random.hpp"
+#include "gearshift/core/random.hpp"
 
 #include <algorithm>
 #include <array>

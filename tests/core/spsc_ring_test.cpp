@@ -1,4 +1,4 @@
-#include "core/spsc_ring.hpp"
+#include "gearshift/core/spsc_ring.hpp"
 
 #include <array>
 #include <atomic>

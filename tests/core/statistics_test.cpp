@@ -1,4 +1,4 @@
-#include "core/statistics.hpp"
+#include "gearshift/core/statistics.hpp"
 
 #include <cmath>
 #include <limits>
@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/random.hpp"
+#include "gearshift/core/random.hpp"
 
 namespace gearshift {
 namespace {

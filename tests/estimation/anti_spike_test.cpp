@@ -1,7 +1,7 @@
 // Anti-spike stage and decorator (estimation/anti_spike.hpp) against issue 4,
 // acceptance item 5 ("a one-sample glitch of many counts never produces a
 // velocity above the physical maximum") and reference/passivity.md 8, T5 (e).
-#include "estimation/anti_spike.hpp"
+#include "gearshift/estimation/anti_spike.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,10 +16,10 @@
 
 #include <gtest/gtest.h>
 
-#include "core/constants.hpp"
-#include "core/random.hpp"
-#include "estimation/foaw.hpp"
-#include "estimation/velocity_estimator.hpp"
+#include "gearshift/core/constants.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/estimation/foaw.hpp"
+#include "gearshift/estimation/velocity_estimator.hpp"
 
 namespace gearshift::estimation {
 namespace {

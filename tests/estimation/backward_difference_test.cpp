@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "estimation/velocity_estimator.hpp"
+#include "gearshift/estimation/velocity_estimator.hpp"
 
 namespace gearshift::estimation {
 namespace {

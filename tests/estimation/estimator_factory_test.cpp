@@ -1,7 +1,7 @@
 // Estimator specs and the factory (estimation/estimator_factory.hpp), issue 4
 // acceptance item 5: every documented spec parses; bad specs give an
 // InputError naming the spec and what was expected.
-#include "estimation/estimator_factory.hpp"
+#include "gearshift/estimation/estimator_factory.hpp"
 
 #include <cmath>
 #include <limits>
@@ -12,9 +12,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "estimation/anti_spike.hpp"
-#include "estimation/foaw.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/estimation/anti_spike.hpp"
+#include "gearshift/estimation/foaw.hpp"
 
 namespace gearshift::estimation {
 namespace {

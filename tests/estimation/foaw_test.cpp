@@ -2,7 +2,7 @@
 // reference/passivity.md 8, T5 (b)-(d): on quantized signals FOAW beats both
 // backward difference and a 20-sample moving average; its window follows
 // sqrt(8 d / |a|) / T; it settles quickly after a velocity step.
-#include "estimation/foaw.hpp"
+#include "gearshift/estimation/foaw.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,8 +16,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/random.hpp"
-#include "estimation/velocity_estimator.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/estimation/velocity_estimator.hpp"
 
 namespace gearshift::estimation {
 namespace {

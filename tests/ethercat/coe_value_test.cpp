@@ -1,8 +1,8 @@
-#include "ethercat/coe_value.hpp"
+#include "gearshift/ethercat/coe_value.hpp"
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
+#include "gearshift/core/input_error.hpp"
 
 namespace gearshift::ethercat::coe_value_test {
 

@@ -9,11 +9,11 @@
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
-#include "ethercat/frame.hpp"
-#include "ethercat/raw_socket_transport.hpp"
-#include "ethercat/registers.hpp"
 #include "ethercat/shell_command.hpp"
 #include "ethercat/veth_pair.hpp"
+#include "gearshift/ethercat/frame.hpp"
+#include "gearshift/ethercat/raw_socket_transport.hpp"
+#include "gearshift/ethercat/registers.hpp"
 
 namespace gearshift::ethercat::cyclic_allocation_test {
 

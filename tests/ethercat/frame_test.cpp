@@ -1,4 +1,4 @@
-#include "ethercat/frame.hpp"
+#include "gearshift/ethercat/frame.hpp"
 
 #include <algorithm>
 #include <array>
@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/wire.hpp"
+#include "gearshift/ethercat/wire.hpp"
 
 namespace gearshift::ethercat::frame_test {
 

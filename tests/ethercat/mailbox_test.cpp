@@ -1,4 +1,4 @@
-#include "ethercat/mailbox.hpp"
+#include "gearshift/ethercat/mailbox.hpp"
 
 #include <algorithm>
 #include <array>
@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/wire.hpp"
+#include "gearshift/ethercat/wire.hpp"
 
 namespace gearshift::ethercat::mailbox_test {
 

@@ -1,4 +1,4 @@
-#include "ethercat/pcap_writer.hpp"
+#include "gearshift/ethercat/pcap_writer.hpp"
 
 #include <array>
 #include <fstream>

@@ -1,4 +1,4 @@
-#include "ethercat/raw_socket_transport.hpp"
+#include "gearshift/ethercat/raw_socket_transport.hpp"
 
 #include <algorithm>
 #include <array>
@@ -9,9 +9,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "ethercat/frame.hpp"
 #include "ethercat/shell_command.hpp"
 #include "ethercat/veth_pair.hpp"
+#include "gearshift/ethercat/frame.hpp"
 
 // The veth scenario needs root and a network namespace of its own: the test
 // RawSocketTransport.ExchangesFramesOverAVethPairInAPrivateNetworkNamespace

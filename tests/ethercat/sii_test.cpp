@@ -1,4 +1,4 @@
-#include "ethercat/sii.hpp"
+#include "gearshift/ethercat/sii.hpp"
 
 #include <array>
 #include <cstdint>
@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/mailbox.hpp"
-#include "ethercat/wire.hpp"
+#include "gearshift/ethercat/mailbox.hpp"
+#include "gearshift/ethercat/wire.hpp"
 
 namespace gearshift::ethercat::sii_test {
 

@@ -16,13 +16,13 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/frame.hpp"
-#include "ethercat/mailbox.hpp"
-#include "ethercat/pcap_writer.hpp"
-#include "ethercat/registers.hpp"
 #include "ethercat/shell_command.hpp"
-#include "ethercat/sii.hpp"
-#include "ethercat/wire.hpp"
+#include "gearshift/ethercat/frame.hpp"
+#include "gearshift/ethercat/mailbox.hpp"
+#include "gearshift/ethercat/pcap_writer.hpp"
+#include "gearshift/ethercat/registers.hpp"
+#include "gearshift/ethercat/sii.hpp"
+#include "gearshift/ethercat/wire.hpp"
 #include "scratch_directory.hpp"
 
 namespace gearshift::ethercat::tshark_oracle_test {

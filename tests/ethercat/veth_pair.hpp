@@ -7,7 +7,7 @@
 #include <string>
 
 #include "ethercat/shell_command.hpp"
-#include "ethercat/transport.hpp"
+#include "gearshift/ethercat/transport.hpp"
 
 namespace gearshift::ethercat::test_support {
 

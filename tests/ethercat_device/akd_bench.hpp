@@ -14,13 +14,13 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat/wire.hpp"
-#include "ethercat_device/ethercat_device.hpp"
 #include "ethercat_master/sim_master_bus.hpp"
-#include "ethercat_sim/slave_chain.hpp"
-#include "io/device_preset.hpp"
-#include "rig/simulated_akd.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat/wire.hpp"
+#include "gearshift/ethercat_device/ethercat_device.hpp"
+#include "gearshift/ethercat_sim/slave_chain.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/rig/simulated_akd.hpp"
 
 namespace gearshift::ethercat_device::testing_support {
 

@@ -1,12 +1,12 @@
-#include "ethercat_device/akd_process_data.hpp"
+#include "gearshift/ethercat_device/akd_process_data.hpp"
 
 #include <array>
 #include <cstdint>
 
 #include <gtest/gtest.h>
 
-#include "ethercat_device/akd_slave_config.hpp"
 #include "ethercat_master/thrown_by.hpp"
+#include "gearshift/ethercat_device/akd_slave_config.hpp"
 
 namespace gearshift::ethercat_device {
 namespace {

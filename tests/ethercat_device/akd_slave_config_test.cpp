@@ -1,10 +1,10 @@
-#include "ethercat_device/akd_slave_config.hpp"
+#include "gearshift/ethercat_device/akd_slave_config.hpp"
 
 #include <gtest/gtest.h>
 
-#include "akd/akd_profile.hpp"
-#include "core/input_error.hpp"
 #include "ethercat_master/thrown_by.hpp"
+#include "gearshift/akd/akd_profile.hpp"
+#include "gearshift/core/input_error.hpp"
 
 namespace gearshift::ethercat_device {
 namespace {

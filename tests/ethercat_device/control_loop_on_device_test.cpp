@@ -3,11 +3,11 @@
 // cycle and stays latched until the operator's reset.
 #include <gtest/gtest.h>
 
-#include "control/control_loop.hpp"
 #include "control/fake_device.hpp"
-#include "estimation/velocity_estimator.hpp"
 #include "ethercat_device/akd_bench.hpp"
-#include "stability/stability_filter.hpp"
+#include "gearshift/control/control_loop.hpp"
+#include "gearshift/estimation/velocity_estimator.hpp"
+#include "gearshift/stability/stability_filter.hpp"
 
 namespace gearshift::ethercat_device {
 namespace {

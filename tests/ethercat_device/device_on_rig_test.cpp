@@ -5,11 +5,11 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/in_process_transport.hpp"
 #include "ethercat_device/akd_bench.hpp"
-#include "ethercat_device/ethercat_device.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat_device/ethercat_device.hpp"
+#include "gearshift/rig/simulated_rig.hpp"
 #include "rig/rig_bus.hpp"
-#include "rig/simulated_rig.hpp"
 
 namespace gearshift::ethercat_device {
 namespace {

@@ -22,12 +22,12 @@
 #include <unistd.h>
 
 #include "blocking_call_counter.hpp"
-#include "ethercat/in_process_transport.hpp"
 #include "ethercat_device/akd_bench.hpp"
-#include "ethercat_device/ethercat_device.hpp"
-#include "io/gearbox_loader.hpp"
-#include "rig/rig_session.hpp"
-#include "session/simulation_session.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat_device/ethercat_device.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/rig/rig_session.hpp"
+#include "gearshift/session/simulation_session.hpp"
 
 namespace gearshift::ethercat_device {
 namespace {

@@ -1,7 +1,7 @@
 // The EtherCAT device against two simulated AKDs (the simulated rig) in one
 // process: bring-up, the enable walk, torque on the wire, faults, lost
 // frames, frozen feedback, shutdown and the keep-alive hand-over.
-#include "ethercat_device/ethercat_device.hpp"
+#include "gearshift/ethercat_device/ethercat_device.hpp"
 
 #include <atomic>
 #include <chrono>
@@ -10,9 +10,9 @@
 
 #include <gtest/gtest.h>
 
-#include "akd/akd_profile.hpp"
 #include "ethercat_device/akd_bench.hpp"
 #include "ethercat_master/thrown_by.hpp"
+#include "gearshift/akd/akd_profile.hpp"
 
 namespace gearshift::ethercat_device {
 namespace {

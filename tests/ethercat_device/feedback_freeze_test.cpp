@@ -1,11 +1,11 @@
-#include "ethercat_device/feedback_freeze.hpp"
+#include "gearshift/ethercat_device/feedback_freeze.hpp"
 
 #include <cmath>
 #include <cstdint>
 
 #include <gtest/gtest.h>
 
-#include "core/random.hpp"
+#include "gearshift/core/random.hpp"
 
 namespace gearshift::ethercat_device {
 namespace {

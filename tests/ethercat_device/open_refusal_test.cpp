@@ -2,13 +2,13 @@
 // not take: one line each, before anything is configured.
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat_device/ethercat_device.hpp"
 #include "ethercat_master/thrown_by.hpp"
-#include "ethercat_sim/generic_slave.hpp"
-#include "ethercat_sim/slave_chain.hpp"
-#include "io/device_preset.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat_device/ethercat_device.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
+#include "gearshift/ethercat_sim/slave_chain.hpp"
+#include "gearshift/io/device_preset.hpp"
 
 namespace gearshift::ethercat_device {
 namespace {

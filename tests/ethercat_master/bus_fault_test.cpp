@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/wire.hpp"
 #include "ethercat_master/sim_master_bus.hpp"
+#include "gearshift/ethercat/wire.hpp"
 
 namespace gearshift::ethercat::master::bus_fault_test {
 

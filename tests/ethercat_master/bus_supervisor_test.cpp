@@ -1,9 +1,9 @@
-#include "ethercat_master/bus_supervisor.hpp"
+#include "gearshift/ethercat_master/bus_supervisor.hpp"
 
 #include <gtest/gtest.h>
 
-#include "ethercat/registers.hpp"
 #include "ethercat_master/fake_process_bus.hpp"
+#include "gearshift/ethercat/registers.hpp"
 
 namespace gearshift::ethercat::master::bus_supervisor_test {
 

@@ -1,4 +1,4 @@
-#include "ethercat_master/cycle_runner.hpp"
+#include "gearshift/ethercat_master/cycle_runner.hpp"
 
 #include <atomic>
 #include <thread>

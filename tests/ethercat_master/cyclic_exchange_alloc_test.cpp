@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
-#include "ethercat_master/cycle_runner.hpp"
 #include "ethercat_master/fake_process_bus.hpp"
+#include "gearshift/ethercat_master/cycle_runner.hpp"
 
 namespace gearshift::ethercat::master::alloc_test {
 

@@ -1,4 +1,4 @@
-#include "ethercat_master/cyclic_exchange.hpp"
+#include "gearshift/ethercat_master/cyclic_exchange.hpp"
 
 #include <array>
 #include <deque>
@@ -6,10 +6,10 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/wire.hpp"
 #include "ethercat_master/fake_process_bus.hpp"
 #include "ethercat_master/fake_slaves.hpp"
-#include "ethercat_master/reply_matching.hpp"
+#include "gearshift/ethercat/wire.hpp"
+#include "gearshift/ethercat_master/reply_matching.hpp"
 
 namespace gearshift::ethercat::master::cyclic_exchange_test {
 

@@ -1,11 +1,11 @@
-#include "ethercat_master/distributed_clock.hpp"
+#include "gearshift/ethercat_master/distributed_clock.hpp"
 
 #include <cstdlib>
 
 #include <gtest/gtest.h>
 
-#include "ethercat/registers.hpp"
 #include "ethercat_master/sim_master_bus.hpp"
+#include "gearshift/ethercat/registers.hpp"
 
 namespace gearshift::ethercat::master::distributed_clock_test {
 

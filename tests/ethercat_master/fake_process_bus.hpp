@@ -7,11 +7,11 @@
 #include <memory>
 #include <vector>
 
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat/registers.hpp"
-#include "ethercat_master/cyclic_exchange.hpp"
 #include "ethercat_master/fake_slaves.hpp"
-#include "ethercat_master/process_image.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat/registers.hpp"
+#include "gearshift/ethercat_master/cyclic_exchange.hpp"
+#include "gearshift/ethercat_master/process_image.hpp"
 
 namespace gearshift::ethercat::master::fake {
 

@@ -12,11 +12,11 @@
 #include <span>
 #include <vector>
 
-#include "ethercat/frame.hpp"
-#include "ethercat/registers.hpp"
-#include "ethercat/transport.hpp"
-#include "ethercat/wire.hpp"
-#include "ethercat_master/monotonic_sleep.hpp"
+#include "gearshift/ethercat/frame.hpp"
+#include "gearshift/ethercat/registers.hpp"
+#include "gearshift/ethercat/transport.hpp"
+#include "gearshift/ethercat/wire.hpp"
+#include "gearshift/ethercat_master/monotonic_sleep.hpp"
 
 namespace gearshift::ethercat::master::fake {
 

@@ -1,14 +1,14 @@
-#include "ethercat_master/link.hpp"
+#include "gearshift/ethercat_master/link.hpp"
 
 #include <array>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat/registers.hpp"
 #include "ethercat_master/fake_slaves.hpp"
 #include "ethercat_master/thrown_by.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat/registers.hpp"
 
 namespace gearshift::ethercat::master::link_test {
 

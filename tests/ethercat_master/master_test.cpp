@@ -1,12 +1,12 @@
-#include "ethercat_master/master.hpp"
+#include "gearshift/ethercat_master/master.hpp"
 
 #include <algorithm>
 
 #include <gtest/gtest.h>
 
-#include "ethercat/wire.hpp"
 #include "ethercat_master/sim_master_bus.hpp"
 #include "ethercat_master/thrown_by.hpp"
+#include "gearshift/ethercat/wire.hpp"
 
 namespace gearshift::ethercat::master::master_test {
 

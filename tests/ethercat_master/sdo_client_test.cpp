@@ -1,12 +1,12 @@
-#include "ethercat_master/sdo_client.hpp"
+#include "gearshift/ethercat_master/sdo_client.hpp"
 
 #include <gtest/gtest.h>
 
-#include "ethercat/mailbox.hpp"
-#include "ethercat/wire.hpp"
-#include "ethercat_master/cycle_runner.hpp"
 #include "ethercat_master/sim_master_bus.hpp"
 #include "ethercat_master/thrown_by.hpp"
+#include "gearshift/ethercat/mailbox.hpp"
+#include "gearshift/ethercat/wire.hpp"
+#include "gearshift/ethercat_master/cycle_runner.hpp"
 
 namespace gearshift::ethercat::master::sdo_client_test {
 

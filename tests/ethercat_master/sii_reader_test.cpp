@@ -1,13 +1,13 @@
-#include "ethercat_master/sii_reader.hpp"
+#include "gearshift/ethercat_master/sii_reader.hpp"
 
 #include <gtest/gtest.h>
 
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat/mailbox.hpp"
-#include "ethercat/registers.hpp"
-#include "ethercat/sii.hpp"
 #include "ethercat_master/fake_slaves.hpp"
 #include "ethercat_master/thrown_by.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat/mailbox.hpp"
+#include "gearshift/ethercat/registers.hpp"
+#include "gearshift/ethercat/sii.hpp"
 
 namespace gearshift::ethercat::master::sii_reader_test {
 

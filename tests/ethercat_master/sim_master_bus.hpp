@@ -7,10 +7,10 @@
 #include <memory>
 #include <vector>
 
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat_master/master.hpp"
-#include "ethercat_sim/generic_slave.hpp"
-#include "ethercat_sim/slave_chain.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat_master/master.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
+#include "gearshift/ethercat_sim/slave_chain.hpp"
 
 namespace gearshift::ethercat::master::sim_bus {
 

@@ -1,11 +1,11 @@
-#include "ethercat_master/state_machine.hpp"
+#include "gearshift/ethercat_master/state_machine.hpp"
 
 #include <gtest/gtest.h>
 
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat/registers.hpp"
 #include "ethercat_master/fake_slaves.hpp"
 #include "ethercat_master/thrown_by.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat/registers.hpp"
 
 namespace gearshift::ethercat::master::state_machine_test {
 

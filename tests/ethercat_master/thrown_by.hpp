@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat_master/error.hpp"
+#include "gearshift/ethercat_master/error.hpp"
 
 namespace gearshift::ethercat::master::testing_support {
 

@@ -1,10 +1,10 @@
-#include "ethercat_sim/coe_server.hpp"
+#include "gearshift/ethercat_sim/coe_server.hpp"
 
 #include <string>
 
 #include <gtest/gtest.h>
 
-#include "ethercat_sim/generic_slave.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
 #include "sdo_client.hpp"
 
 namespace gearshift::ethercat::sim::coe_server_test {

@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat_sim/dc_unit.hpp"
-#include "ethercat_sim/generic_slave.hpp"
+#include "gearshift/ethercat_sim/dc_unit.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
 #include "sim_bus.hpp"
 
 namespace gearshift::ethercat::sim::dc_test {

@@ -1,9 +1,9 @@
-#include "ethercat_sim/esc.hpp"
+#include "gearshift/ethercat_sim/esc.hpp"
 
 #include <gtest/gtest.h>
 
-#include "ethercat/sii.hpp"
-#include "ethercat_sim/generic_slave.hpp"
+#include "gearshift/ethercat/sii.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
 #include "sim_bus.hpp"
 
 namespace gearshift::ethercat::sim::esc_test {

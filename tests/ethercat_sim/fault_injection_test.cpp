@@ -1,13 +1,13 @@
-#include "ethercat_sim/fault_injection.hpp"
+#include "gearshift/ethercat_sim/fault_injection.hpp"
 
 #include <cstdlib>
 #include <string>
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "ethercat/sii.hpp"
-#include "ethercat_sim/generic_slave.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/ethercat/sii.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
 #include "sdo_client.hpp"
 #include "sim_bus.hpp"
 

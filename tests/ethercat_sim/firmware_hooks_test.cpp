@@ -4,8 +4,8 @@
 // the next frame reads them without a cycle in between.
 #include <gtest/gtest.h>
 
-#include "ethercat_sim/generic_slave.hpp"
-#include "ethercat_sim/slave_application.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
+#include "gearshift/ethercat_sim/slave_application.hpp"
 #include "sdo_client.hpp"
 #include "sim_bus.hpp"
 

@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/mailbox.hpp"
+#include "gearshift/ethercat/mailbox.hpp"
 #include "sim_bus.hpp"
 
 namespace gearshift::ethercat::sim::testing_support {

@@ -11,10 +11,10 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/frame.hpp"
-#include "ethercat/registers.hpp"
-#include "ethercat/wire.hpp"
-#include "ethercat_sim/slave_chain.hpp"
+#include "gearshift/ethercat/frame.hpp"
+#include "gearshift/ethercat/registers.hpp"
+#include "gearshift/ethercat/wire.hpp"
+#include "gearshift/ethercat_sim/slave_chain.hpp"
 
 namespace gearshift::ethercat::sim::testing_support {
 

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
-#include "ethercat_sim/fault_injection.hpp"
-#include "ethercat_sim/generic_slave.hpp"
+#include "gearshift/ethercat_sim/fault_injection.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
 #include "sdo_client.hpp"
 #include "sim_bus.hpp"
 

@@ -1,10 +1,10 @@
-#include "ethercat_sim/slave_chain.hpp"
+#include "gearshift/ethercat_sim/slave_chain.hpp"
 
 #include <array>
 
 #include <gtest/gtest.h>
 
-#include "ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
 #include "sim_bus.hpp"
 
 namespace gearshift::ethercat::sim::slave_chain_test {

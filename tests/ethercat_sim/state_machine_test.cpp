@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "ethercat_sim/generic_slave.hpp"
+#include "gearshift/ethercat_sim/generic_slave.hpp"
 #include "sim_bus.hpp"
 
 namespace gearshift::ethercat::sim::state_machine_test {

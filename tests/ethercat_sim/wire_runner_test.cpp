@@ -1,4 +1,4 @@
-#include "ethercat_sim/wire_runner.hpp"
+#include "gearshift/ethercat_sim/wire_runner.hpp"
 
 #include <array>
 #include <chrono>
@@ -10,11 +10,11 @@
 
 #include <gtest/gtest.h>
 
-#include "ethercat/frame.hpp"
-#include "ethercat/raw_socket_transport.hpp"
-#include "ethercat/registers.hpp"
 #include "ethercat/shell_command.hpp"
 #include "ethercat/veth_pair.hpp"
+#include "gearshift/ethercat/frame.hpp"
+#include "gearshift/ethercat/raw_socket_transport.hpp"
+#include "gearshift/ethercat/registers.hpp"
 
 namespace gearshift::ethercat::sim::wire_runner_test {
 

@@ -11,13 +11,13 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "core/random.hpp"
-#include "extract/extraction.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/gearbox_writer.hpp"
-#include "io/recording.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/extract/extraction.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_writer.hpp"
+#include "gearshift/io/recording.hpp"
 #include "randomized_budget.hpp"
 #include "synthetic_recording.hpp"
 

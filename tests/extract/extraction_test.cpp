@@ -1,4 +1,4 @@
-#include "extract/extraction.hpp"
+#include "gearshift/extract/extraction.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -10,13 +10,13 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "core/stopped.hpp"
-#include "gearbox/curve.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/gearbox_writer.hpp"
-#include "io/recording.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/stopped.hpp"
+#include "gearshift/gearbox/curve.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_writer.hpp"
+#include "gearshift/io/recording.hpp"
 #include "synthetic_recording.hpp"
 
 namespace gearshift::extract {

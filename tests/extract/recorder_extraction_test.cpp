@@ -12,17 +12,17 @@
 
 #include <gtest/gtest.h>
 
-#include "extract/extraction.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "gearbox/sync_release.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/gearbox_model_loader.hpp"
-#include "io/gearbox_writer.hpp"
-#include "io/recording.hpp"
-#include "physics/gearbox_model.hpp"
-#include "session/recorder.hpp"
+#include "gearshift/extract/extraction.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/gearbox/sync_release.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_model_loader.hpp"
+#include "gearshift/io/gearbox_writer.hpp"
+#include "gearshift/io/recording.hpp"
+#include "gearshift/physics/gearbox_model.hpp"
+#include "gearshift/session/recorder.hpp"
+#include "gearshift/validation/replay.hpp"
 #include "source_tree.hpp"
-#include "validation/replay.hpp"
 
 namespace gearshift::extract {
 namespace {

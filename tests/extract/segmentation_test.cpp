@@ -1,4 +1,4 @@
-#include "extract/segmentation.hpp"
+#include "gearshift/extract/segmentation.hpp"
 
 #include <cmath>
 #include <cstddef>
@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/recording.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/recording.hpp"
 #include "synthetic_recording.hpp"
 
 namespace gearshift::extract {

@@ -7,10 +7,10 @@
 #include <utility>
 #include <vector>
 
-#include "core/random.hpp"
-#include "gearbox/curve.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/recording.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/gearbox/curve.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/recording.hpp"
 
 namespace gearshift::extract::testing {
 namespace {

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "gearbox/gearbox_profile.hpp"
-#include "io/recording.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/recording.hpp"
 
 namespace gearshift::extract::testing {
 

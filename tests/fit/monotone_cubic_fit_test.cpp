@@ -1,4 +1,4 @@
-#include "fit/monotone_cubic_fit.hpp"
+#include "gearshift/fit/monotone_cubic_fit.hpp"
 
 #include <atomic>
 #include <cmath>
@@ -9,10 +9,10 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "core/random.hpp"
-#include "core/stopped.hpp"
-#include "gearbox/curve.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/core/stopped.hpp"
+#include "gearshift/gearbox/curve.hpp"
 
 namespace gearshift::fit {
 namespace {

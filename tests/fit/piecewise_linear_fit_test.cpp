@@ -1,4 +1,4 @@
-#include "fit/piecewise_linear_fit.hpp"
+#include "gearshift/fit/piecewise_linear_fit.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -11,10 +11,10 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "core/random.hpp"
-#include "core/stopped.hpp"
-#include "fit/segment_count.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/core/stopped.hpp"
+#include "gearshift/fit/segment_count.hpp"
 
 namespace gearshift::fit {
 namespace {

@@ -1,5 +1,5 @@
 // The push/return play operator (gearbox/branch_play.hpp).
-#include "gearbox/branch_play.hpp"
+#include "gearshift/gearbox/branch_play.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "gearbox/curve.hpp"
+#include "gearshift/gearbox/curve.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,8 +9,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "core/random.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
 
 namespace gearshift::gearbox {
 namespace {

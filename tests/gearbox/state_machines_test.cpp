@@ -4,7 +4,7 @@
 // along a path and states the expected state before the last position (the
 // "from" state) and after it (the "to" state), so a failing row names the
 // transition that broke.
-#include "gearbox/state_machines.hpp"
+#include "gearshift/gearbox/state_machines.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,9 +16,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/random.hpp"
-#include "core/vec.hpp"
 #include "gearbox/test_gearbox.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/core/vec.hpp"
 
 namespace gearshift::gearbox {
 namespace {

@@ -1,5 +1,5 @@
 // The impulse-timed release of the blocker ring (gearbox/sync_release.hpp).
-#include "gearbox/sync_release.hpp"
+#include "gearshift/gearbox/sync_release.hpp"
 
 #include <cmath>
 

@@ -8,8 +8,8 @@
 #include <string_view>
 #include <utility>
 
-#include "gearbox/gearbox_profile.hpp"
-#include "gearbox/state_machines.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/gearbox/state_machines.hpp"
 
 namespace gearshift::gearbox::test {
 

@@ -1,7 +1,7 @@
 // The check of a command's inputs and outputs before it runs
 // (io/command_files.hpp): no output is an input, even with --force; an
 // output that exists needs --force; no two outputs are one file.
-#include "io/command_files.hpp"
+#include "gearshift/io/command_files.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -11,7 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "core/input_error.hpp"
+#include "gearshift/core/input_error.hpp"
 #include "scratch_directory.hpp"
 
 namespace gearshift::io::command_files_test {

@@ -1,4 +1,4 @@
-#include "io/csv_logger.hpp"
+#include "gearshift/io/csv_logger.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -21,8 +21,8 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include "core/input_error.hpp"
-#include "core/random.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
 
 namespace gearshift::io {
 namespace {

@@ -1,4 +1,4 @@
-#include "io/device_preset.hpp"
+#include "gearshift/io/device_preset.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,12 +10,12 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "device/device.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/device/device.hpp"
+#include "gearshift/io/embedded_presets.hpp"
+#include "gearshift/kinematics/spherical_lever.hpp"
+#include "gearshift/sim/lever_model.hpp"
 #include "input_error_text.hpp"
-#include "io/embedded_presets.hpp"
-#include "kinematics/spherical_lever.hpp"
-#include "sim/lever_model.hpp"
 
 namespace gearshift::io {
 namespace {

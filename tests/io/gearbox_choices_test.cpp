@@ -2,7 +2,7 @@
 // names, and .toml files of the configured directory by file name only;
 // special files are refused before they are opened, symlinks only inside the
 // directory, and a refusal never tells anything about paths outside it.
-#include "io/gearbox_choices.hpp"
+#include "gearshift/io/gearbox_choices.hpp"
 
 #include <chrono>
 #include <filesystem>
@@ -14,8 +14,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "core/input_error.hpp"
-#include "io/embedded_presets.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/embedded_presets.hpp"
 
 namespace gearshift::io {
 namespace {

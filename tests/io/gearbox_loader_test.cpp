@@ -1,4 +1,4 @@
-#include "io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -18,13 +18,13 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "core/random.hpp"
-#include "gearbox/curve.hpp"
-#include "gearbox/gearbox_profile.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/gearbox/curve.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/embedded_presets.hpp"
+#include "gearshift/io/gearbox_writer.hpp"
 #include "input_error_text.hpp"
-#include "io/embedded_presets.hpp"
-#include "io/gearbox_writer.hpp"
 
 namespace gearshift::io {
 namespace {

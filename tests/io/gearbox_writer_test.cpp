@@ -1,4 +1,4 @@
-#include "io/gearbox_writer.hpp"
+#include "gearshift/io/gearbox_writer.hpp"
 
 #include <cmath>
 #include <cstddef>
@@ -11,10 +11,10 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "gearbox/curve.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/gearbox_loader.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/gearbox/curve.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
 
 namespace gearshift::io {
 namespace {

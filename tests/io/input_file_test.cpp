@@ -1,7 +1,7 @@
 // The guarded reader every input file goes through (io/input_file.hpp), and
 // every loader that uses it: only regular files are read, at once (a FIFO
 // without a writer must not block), and never past their bound.
-#include "io/input_file.hpp"
+#include "gearshift/io/input_file.hpp"
 
 #include <chrono>
 #include <filesystem>
@@ -17,13 +17,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "core/input_error.hpp"
-#include "io/csv_table.hpp"
-#include "io/device_preset.hpp"
-#include "io/fault_dump.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/gearbox_model_loader.hpp"
-#include "io/recording.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/csv_table.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/fault_dump.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_model_loader.hpp"
+#include "gearshift/io/recording.hpp"
 #include "scratch_directory.hpp"
 
 namespace gearshift::io::input_file_test {

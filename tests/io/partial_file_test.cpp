@@ -1,7 +1,7 @@
 // Whole-file writes go through a fresh PATH.partial (io/partial_file.hpp): a
 // symbolic link or an earlier file left at that name is replaced, never
 // written through.
-#include "io/partial_file.hpp"
+#include "gearshift/io/partial_file.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -11,9 +11,9 @@
 
 #include <gtest/gtest.h>
 
-#include "control/telemetry.hpp"
-#include "io/csv_logger.hpp"
-#include "io/csv_table.hpp"
+#include "gearshift/control/telemetry.hpp"
+#include "gearshift/io/csv_logger.hpp"
+#include "gearshift/io/csv_table.hpp"
 #include "scratch_directory.hpp"
 
 namespace gearshift::io::partial_file_test {

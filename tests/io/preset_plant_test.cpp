@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/constants.hpp"
-#include "io/device_preset.hpp"
-#include "sim/simulated_lever.hpp"
+#include "gearshift/core/constants.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/sim/simulated_lever.hpp"
 
 namespace gearshift::io {
 namespace {

@@ -1,4 +1,4 @@
-#include "io/recording.hpp"
+#include "gearshift/io/recording.hpp"
 
 #include <atomic>
 #include <cstdio>
@@ -9,9 +9,9 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "core/stopped.hpp"
-#include "io/csv_table.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/stopped.hpp"
+#include "gearshift/io/csv_table.hpp"
 
 namespace gearshift::io {
 namespace {

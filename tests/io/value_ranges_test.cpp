@@ -18,14 +18,14 @@
 #include <gtest/gtest.h>
 #include <toml++/toml.h>
 
-#include "core/input_error.hpp"
-#include "core/value_range.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/value_range.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/embedded_presets.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_model_loader.hpp"
+#include "gearshift/io/toml_input.hpp"
 #include "input_error_text.hpp"
-#include "io/device_preset.hpp"
-#include "io/embedded_presets.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/gearbox_model_loader.hpp"
-#include "io/toml_input.hpp"
 #include "shipped_files.hpp"
 #include "source_tree.hpp"
 

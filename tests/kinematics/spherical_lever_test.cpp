@@ -1,11 +1,11 @@
-#include "kinematics/spherical_lever.hpp"
+#include "gearshift/kinematics/spherical_lever.hpp"
 
 #include <cmath>
 #include <cstdio>
 
 #include <gtest/gtest.h>
 
-#include "core/constants.hpp"
+#include "gearshift/core/constants.hpp"
 
 namespace gearshift::kinematics {
 namespace {

@@ -1,4 +1,4 @@
-#include "io/gearbox_model_loader.hpp"
+#include "gearshift/io/gearbox_model_loader.hpp"
 
 #include <cstdlib>
 #include <string>
@@ -6,13 +6,13 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "gearbox/gearbox_profile.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/csv_table.hpp"
+#include "gearshift/io/embedded_presets.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/physics/gearbox_model.hpp"
 #include "input_error_text.hpp"
-#include "io/csv_table.hpp"
-#include "io/embedded_presets.hpp"
-#include "io/gearbox_loader.hpp"
-#include "physics/gearbox_model.hpp"
 
 namespace gearshift::io {
 namespace {

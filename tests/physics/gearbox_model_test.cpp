@@ -1,4 +1,4 @@
-#include "physics/gearbox_model.hpp"
+#include "gearshift/physics/gearbox_model.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/vec.hpp"
+#include "gearshift/core/vec.hpp"
 
 namespace gearshift::physics {
 namespace {

@@ -1,4 +1,4 @@
-#include "realtime/realtime_thread.hpp"
+#include "gearshift/realtime/realtime_thread.hpp"
 
 #include <fstream>
 #include <stdexcept>
@@ -10,7 +10,7 @@
 #include <sched.h>
 #include <sys/mman.h>
 
-#include "core/input_error.hpp"
+#include "gearshift/core/input_error.hpp"
 
 namespace gearshift::realtime {
 namespace {

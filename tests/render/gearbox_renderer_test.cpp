@@ -1,4 +1,4 @@
-#include "render/gearbox_renderer.hpp"
+#include "gearshift/render/gearbox_renderer.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/random.hpp"
+#include "gearshift/core/random.hpp"
 #include "render/test_gearbox_profile.hpp"
 
 namespace gearshift::render {

@@ -1,4 +1,4 @@
-#include "render/spring_wall_renderer.hpp"
+#include "gearshift/render/spring_wall_renderer.hpp"
 
 #include <gtest/gtest.h>
 

@@ -9,9 +9,9 @@
 #include <utility>
 #include <vector>
 
-#include "gearbox/curve.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "gearbox/state_machines.hpp"
+#include "gearshift/gearbox/curve.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/gearbox/state_machines.hpp"
 
 namespace gearshift::render::test {
 

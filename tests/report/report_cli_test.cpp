@@ -18,8 +18,8 @@
 #include <unistd.h>
 
 #include "cli_process.hpp"
-#include "io/recording.hpp"
-#include "report/telemetry_log.hpp"
+#include "gearshift/io/recording.hpp"
+#include "gearshift/report/telemetry_log.hpp"
 
 namespace report_cli_test {
 

@@ -1,7 +1,7 @@
-// The report's data (src/report/report_data.hpp) from a short simulated
+// The report's data (src/gearshift/report/report_data.hpp) from a short simulated
 // session on c635: the documented per-gear series, the pattern's walls, the
 // time series, the metrics, the curve difference and the stability section.
-#include "report/report_data.hpp"
+#include "gearshift/report/report_data.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,12 +14,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "core/input_error.hpp"
-#include "io/gearbox_loader.hpp"
-#include "session/simulation_session.hpp"
-#include "session/stability_experiments.hpp"
-#include "validation/replay.hpp"
-#include "validation/shift_quality.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/session/simulation_session.hpp"
+#include "gearshift/session/stability_experiments.hpp"
+#include "gearshift/validation/replay.hpp"
+#include "gearshift/validation/shift_quality.hpp"
 
 namespace report_data_test {
 

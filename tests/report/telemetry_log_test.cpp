@@ -1,13 +1,13 @@
-// Reading telemetry logs for the report (src/report/telemetry_log.hpp): the
+// Reading telemetry logs for the report (src/gearshift/report/telemetry_log.hpp): the
 // columns it uses, and one-line errors naming the file and the line.
-#include "report/telemetry_log.hpp"
+#include "gearshift/report/telemetry_log.hpp"
 
 #include <string>
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "io/csv_logger.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/csv_logger.hpp"
 
 namespace telemetry_log_test {
 

@@ -8,10 +8,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "akd/akd_profile.hpp"
-#include "ethercat/wire.hpp"
-#include "ethercat_master/master.hpp"
 #include "ethercat_master/sim_master_bus.hpp"
+#include "gearshift/akd/akd_profile.hpp"
+#include "gearshift/ethercat/wire.hpp"
+#include "gearshift/ethercat_master/master.hpp"
 
 namespace gearshift::rig::test_bus {
 

@@ -7,18 +7,18 @@
 #include <utility>
 #include <vector>
 
-#include "akd/akd_profile.hpp"
-#include "cia402/statusword.hpp"
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat/wire.hpp"
-#include "ethercat_master/master.hpp"
 #include "ethercat_master/sim_master_bus.hpp"
-#include "io/device_preset.hpp"
+#include "gearshift/akd/akd_profile.hpp"
+#include "gearshift/cia402/statusword.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat/wire.hpp"
+#include "gearshift/ethercat_master/master.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/rig/simulated_rig.hpp"
+#include "gearshift/sim/hand.hpp"
+#include "gearshift/sim/maneuver.hpp"
+#include "gearshift/sim/shift_pattern.hpp"
 #include "rig/akd_master_config.hpp"
-#include "rig/simulated_rig.hpp"
-#include "sim/hand.hpp"
-#include "sim/maneuver.hpp"
-#include "sim/shift_pattern.hpp"
 
 namespace gearshift::rig::test_bus {
 

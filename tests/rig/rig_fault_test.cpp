@@ -1,8 +1,8 @@
-#include "rig/rig_fault.hpp"
+#include "gearshift/rig/rig_fault.hpp"
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
+#include "gearshift/core/input_error.hpp"
 
 namespace gearshift::rig::rig_fault_test {
 

@@ -2,16 +2,16 @@
 // RxPDO over 8 bytes, TxPDOs over 32 bytes in all, a mode it does not
 // support, a cycle time outside 250 us..4 ms) and takes the haptic mapping
 // of akd_profile.hpp, as gearshift's own master sees it over the wire.
-#include "rig/simulated_akd.hpp"
+#include "gearshift/rig/simulated_akd.hpp"
 
 #include <gtest/gtest.h>
 
-#include "ethercat/in_process_transport.hpp"
-#include "ethercat_master/error.hpp"
-#include "ethercat_master/master.hpp"
 #include "ethercat_master/sim_master_bus.hpp"
-#include "ethercat_sim/pdo_mapping.hpp"
-#include "ethercat_sim/slave_chain.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/ethercat_master/error.hpp"
+#include "gearshift/ethercat_master/master.hpp"
+#include "gearshift/ethercat_sim/pdo_mapping.hpp"
+#include "gearshift/ethercat_sim/slave_chain.hpp"
 #include "rig/akd_master_config.hpp"
 
 namespace gearshift::rig::simulated_akd_test {

@@ -3,15 +3,15 @@
 // reaching the plant only in Operation enabled, one period of physics per
 // process-data frame, the plan starting at the first frame with both
 // drives enabled, and each fault as the master sees it.
-#include "rig/simulated_rig.hpp"
+#include "gearshift/rig/simulated_rig.hpp"
 
 #include <cmath>
 #include <thread>
 
 #include <gtest/gtest.h>
 
-#include "akd/akd_profile.hpp"
-#include "cia402/controlword.hpp"
+#include "gearshift/akd/akd_profile.hpp"
+#include "gearshift/cia402/controlword.hpp"
 #include "rig/rig_bus.hpp"
 
 namespace gearshift::rig::simulated_rig_test {

@@ -1,7 +1,7 @@
 // The dashboard API's pure functions (serve/api.hpp), without sockets: the
 // limits and edge cases of body validation, the trace query, token
 // comparison and one-line messages.
-#include "serve/api.hpp"
+#include "gearshift/serve/api.hpp"
 
 #include <string>
 #include <variant>

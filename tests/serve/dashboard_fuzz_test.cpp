@@ -16,8 +16,8 @@
 #include <nlohmann/json.hpp>
 
 #include "fake_live_control.hpp"
+#include "gearshift/serve/api.hpp"
 #include "randomized_budget.hpp"
-#include "serve/api.hpp"
 
 namespace gearshift::serve {
 namespace {

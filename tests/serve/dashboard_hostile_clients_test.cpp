@@ -15,10 +15,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "core/input_error.hpp"
 #include "fake_live_control.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/serve/dashboard_server.hpp"
 #include "raw_client.hpp"
-#include "serve/dashboard_server.hpp"
 
 namespace gearshift::serve {
 namespace {

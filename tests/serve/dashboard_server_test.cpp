@@ -15,11 +15,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "core/input_error.hpp"
 #include "fake_live_control.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/serve/api.hpp"
+#include "gearshift/serve/web_assets.hpp"
 #include "raw_client.hpp"
-#include "serve/api.hpp"
-#include "serve/web_assets.hpp"
 
 namespace gearshift::serve {
 namespace {

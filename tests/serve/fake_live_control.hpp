@@ -16,11 +16,11 @@
 #include <utility>
 #include <vector>
 
-#include "control/fault.hpp"
-#include "io/gearbox_loader.hpp"
-#include "serve/dashboard_server.hpp"
+#include "gearshift/control/fault.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/serve/dashboard_server.hpp"
+#include "gearshift/session/live_session.hpp"
 #include "serve/httplib_abi.hpp"
-#include "session/live_session.hpp"
 
 namespace gearshift::serve::testing {
 

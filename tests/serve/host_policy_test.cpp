@@ -1,13 +1,13 @@
 // Which Host and Origin headers are answered (serve/host_policy.hpp): the
 // bound address with its port, localhost on loopback, IP literals on a
 // wildcard, the --allow-host names; never another DNS name.
-#include "serve/host_policy.hpp"
+#include "gearshift/serve/host_policy.hpp"
 
 #include <string>
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
+#include "gearshift/core/input_error.hpp"
 
 namespace gearshift::serve {
 namespace {

@@ -3,7 +3,7 @@
 // soon as the bytes show it (not at the end of a request that never ends),
 // and that random bytes in random pieces never crash or hang it and give
 // the same result as the same bytes at once.
-#include "serve/http_request.hpp"
+#include "gearshift/serve/http_request.hpp"
 
 #include <random>
 #include <string>

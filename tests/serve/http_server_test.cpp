@@ -3,7 +3,7 @@
 // worker's jobs never hold up quick requests, a full queue is 503, the
 // connection cap closes the one that has waited longest, pipelined requests
 // are answered in order, HEAD gets no body.
-#include "serve/http_server.hpp"
+#include "gearshift/serve/http_server.hpp"
 
 #include <chrono>
 #include <future>

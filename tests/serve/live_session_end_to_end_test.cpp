@@ -16,11 +16,11 @@
 #include <unistd.h>
 
 #include "fake_live_control.hpp"
-#include "io/embedded_presets.hpp"
-#include "io/gearbox_loader.hpp"
-#include "serve/dashboard_server.hpp"
+#include "gearshift/io/embedded_presets.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/serve/dashboard_server.hpp"
+#include "gearshift/session/live_session.hpp"
 #include "serve/httplib_abi.hpp"
-#include "session/live_session.hpp"
 
 namespace gearshift::serve {
 namespace {

@@ -19,16 +19,16 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "ethercat/in_process_transport.hpp"
-#include "io/fault_dump.hpp"
-#include "rig/rig_session.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/ethercat/in_process_transport.hpp"
+#include "gearshift/io/fault_dump.hpp"
+#include "gearshift/rig/rig_session.hpp"
+#include "gearshift/session/device_session.hpp"
+#include "gearshift/session/ethercat_bus_device.hpp"
+#include "gearshift/session/live_session.hpp"
+#include "gearshift/session/simulation_session.hpp"
 #include "scratch_directory.hpp"
-#include "session/device_session.hpp"
-#include "session/ethercat_bus_device.hpp"
 #include "session/live_polling.hpp"
-#include "session/live_session.hpp"
-#include "session/simulation_session.hpp"
 
 namespace gearshift::session::bus_session_test {
 

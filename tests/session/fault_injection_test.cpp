@@ -14,17 +14,17 @@
 
 #include <gtest/gtest.h>
 
-#include "control/clock.hpp"
-#include "control/control_loop.hpp"
-#include "control/drivers.hpp"
-#include "control/fault.hpp"
-#include "control/stop_signal.hpp"
-#include "device/fault_injector.hpp"
-#include "io/device_preset.hpp"
-#include "io/fault_dump.hpp"
-#include "io/gearbox_loader.hpp"
-#include "render/renderer.hpp"
-#include "session/simulation_session.hpp"
+#include "gearshift/control/clock.hpp"
+#include "gearshift/control/control_loop.hpp"
+#include "gearshift/control/drivers.hpp"
+#include "gearshift/control/fault.hpp"
+#include "gearshift/control/stop_signal.hpp"
+#include "gearshift/device/fault_injector.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/fault_dump.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/render/renderer.hpp"
+#include "gearshift/session/simulation_session.hpp"
 
 namespace gearshift::session {
 namespace {

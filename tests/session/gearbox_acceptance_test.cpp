@@ -24,15 +24,15 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "core/input_error.hpp"
-#include "gearbox/branch_play.hpp"
-#include "gearbox/curve.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/embedded_presets.hpp"
-#include "io/gearbox_loader.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/gearbox/branch_play.hpp"
+#include "gearshift/gearbox/curve.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/embedded_presets.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/session/simulation_session.hpp"
+#include "gearshift/sim/hand.hpp"
 #include "randomized_budget.hpp"
-#include "session/simulation_session.hpp"
-#include "sim/hand.hpp"
 
 namespace gearshift::session {
 namespace {

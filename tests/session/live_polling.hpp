@@ -8,7 +8,7 @@
 #include <string>
 #include <thread>
 
-#include "session/live_session.hpp"
+#include "gearshift/session/live_session.hpp"
 
 namespace gearshift::session::testing_support {
 

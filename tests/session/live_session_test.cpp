@@ -1,6 +1,6 @@
 // The live session behind `gearshift serve`: it runs on the wall clock until
 // stopped and takes commands from other threads while it runs.
-#include "session/live_session.hpp"
+#include "gearshift/session/live_session.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -13,9 +13,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "core/input_error.hpp"
-#include "io/fault_dump.hpp"
-#include "io/gearbox_loader.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/fault_dump.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
 #include "session/live_polling.hpp"
 
 namespace gearshift::session {

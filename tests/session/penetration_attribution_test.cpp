@@ -1,4 +1,4 @@
-#include "session/penetration_attribution.hpp"
+#include "gearshift/session/penetration_attribution.hpp"
 
 #include <gtest/gtest.h>
 

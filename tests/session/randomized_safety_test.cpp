@@ -18,16 +18,16 @@
 
 #include <gtest/gtest.h>
 
-#include "control/control_loop.hpp"
-#include "control/telemetry.hpp"
-#include "core/random.hpp"
-#include "device/fault_injector.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
+#include "gearshift/control/control_loop.hpp"
+#include "gearshift/control/telemetry.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/device/fault_injector.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/render/gearbox_renderer.hpp"
+#include "gearshift/session/simulation_session.hpp"
+#include "gearshift/sim/hand.hpp"
 #include "randomized_budget.hpp"
-#include "render/gearbox_renderer.hpp"
-#include "session/simulation_session.hpp"
-#include "sim/hand.hpp"
 
 namespace gearshift::session {
 namespace {

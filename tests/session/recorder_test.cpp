@@ -1,6 +1,6 @@
 // The recorder from physics (session/recorder.hpp): determinism, the truth
 // it reports against the data it writes, and bad input.
-#include "session/recorder.hpp"
+#include "gearshift/session/recorder.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -14,12 +14,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "core/input_error.hpp"
-#include "core/stopped.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/gearbox_model_loader.hpp"
-#include "io/recording.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/stopped.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_model_loader.hpp"
+#include "gearshift/io/recording.hpp"
 
 namespace gearshift::session {
 namespace {

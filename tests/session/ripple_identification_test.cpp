@@ -8,7 +8,7 @@
 // test model with other orders, another ratio and an encoder register that
 // wraps during the sweeps. Figures are printed and recorded as test
 // properties (ctest --output-on-failure / the XML report show them).
-#include "session/ripple_identification.hpp"
+#include "gearshift/session/ripple_identification.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -18,11 +18,11 @@
 
 #include <gtest/gtest.h>
 
-#include "control/ripple_compensation.hpp"
-#include "core/constants.hpp"
-#include "core/input_error.hpp"
-#include "io/device_preset.hpp"
-#include "sim/simulated_lever.hpp"
+#include "gearshift/control/ripple_compensation.hpp"
+#include "gearshift/core/constants.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/sim/simulated_lever.hpp"
 #include "sim/test_models.hpp"
 
 namespace gearshift::session {

@@ -9,10 +9,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "io/embedded_presets.hpp"
-#include "render/gearbox_renderer.hpp"
-#include "session/live_session.hpp"
-#include "session/simulation_session.hpp"
+#include "gearshift/io/embedded_presets.hpp"
+#include "gearshift/render/gearbox_renderer.hpp"
+#include "gearshift/session/live_session.hpp"
+#include "gearshift/session/simulation_session.hpp"
 #include "shipped_files.hpp"
 
 namespace gearshift::session {

@@ -12,14 +12,14 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "core/input_error.hpp"
-#include "core/random.hpp"
-#include "core/stopped.hpp"
-#include "io/device_preset.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/core/stopped.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/session/stability_experiments.hpp"
+#include "gearshift/sim/hand.hpp"
+#include "gearshift/stability/method_factory.hpp"
 #include "randomized_budget.hpp"
-#include "session/stability_experiments.hpp"
-#include "sim/hand.hpp"
-#include "stability/method_factory.hpp"
 
 namespace gearshift::session {
 namespace {

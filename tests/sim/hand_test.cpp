@@ -1,11 +1,11 @@
-#include "sim/hand.hpp"
+#include "gearshift/sim/hand.hpp"
 
 #include <cmath>
 #include <string>
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
+#include "gearshift/core/input_error.hpp"
 
 namespace gearshift::sim {
 namespace {

@@ -1,4 +1,4 @@
-#include "sim/lever_model.hpp"
+#include "gearshift/sim/lever_model.hpp"
 
 #include <cmath>
 #include <functional>
@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/constants.hpp"
-#include "core/input_error.hpp"
+#include "gearshift/core/constants.hpp"
+#include "gearshift/core/input_error.hpp"
 #include "sim/test_models.hpp"
 
 namespace gearshift::sim {

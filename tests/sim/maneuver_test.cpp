@@ -1,4 +1,4 @@
-#include "sim/maneuver.hpp"
+#include "gearshift/sim/maneuver.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "sim/shift_pattern.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/sim/shift_pattern.hpp"
 
 namespace gearshift::sim {
 namespace {

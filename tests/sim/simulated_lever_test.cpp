@@ -1,4 +1,4 @@
-#include "sim/simulated_lever.hpp"
+#include "gearshift/sim/simulated_lever.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,8 +10,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/constants.hpp"
-#include "core/input_error.hpp"
+#include "gearshift/core/constants.hpp"
+#include "gearshift/core/input_error.hpp"
 #include "sim/test_models.hpp"
 
 namespace gearshift::sim {

@@ -1,4 +1,4 @@
-#include "sim/simulated_operator.hpp"
+#include "gearshift/sim/simulated_operator.hpp"
 
 #include <string>
 #include <vector>

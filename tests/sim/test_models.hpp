@@ -13,7 +13,7 @@
 //     the pivot (assumption).
 #pragma once
 
-#include "sim/lever_model.hpp"
+#include "gearshift/sim/lever_model.hpp"
 
 namespace gearshift::sim::testing {
 

@@ -9,10 +9,10 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "core/value_range.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/value_range.hpp"
+#include "gearshift/stability/method_factory.hpp"
 #include "source_tree.hpp"
-#include "stability/method_factory.hpp"
 
 namespace gearshift::stability {
 namespace {

@@ -9,14 +9,14 @@
 
 #include <gtest/gtest.h>
 
-#include "core/constants.hpp"
-#include "core/input_error.hpp"
-#include "core/random.hpp"
-#include "stability/adaptive_damping.hpp"
-#include "stability/mbpa.hpp"
-#include "stability/method_factory.hpp"
-#include "stability/stability_filter.hpp"
-#include "stability/tdpa.hpp"
+#include "gearshift/core/constants.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/stability/adaptive_damping.hpp"
+#include "gearshift/stability/mbpa.hpp"
+#include "gearshift/stability/method_factory.hpp"
+#include "gearshift/stability/stability_filter.hpp"
+#include "gearshift/stability/tdpa.hpp"
 
 namespace gearshift::stability {
 namespace {

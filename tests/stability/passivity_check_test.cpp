@@ -1,6 +1,6 @@
 // Analytic passivity limits (reference/passivity.md 3.1-3.2) on hand-computed
 // cases. All expected values below are worked out by hand in the comments.
-#include "stability/passivity_check.hpp"
+#include "gearshift/stability/passivity_check.hpp"
 
 #include <cmath>
 #include <limits>
@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
+#include "gearshift/core/input_error.hpp"
 
 namespace gearshift::stability {
 namespace {

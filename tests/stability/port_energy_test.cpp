@@ -3,7 +3,7 @@
 // closed-form frequency-domain analysis written out in this file (it does not
 // call the harness), from the analytic lines of the literature, or from the
 // independent Python results quoted in passivity.md.
-#include "stability/port_energy.hpp"
+#include "gearshift/stability/port_energy.hpp"
 
 #include <cmath>
 #include <complex>
@@ -17,8 +17,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/input_error.hpp"
-#include "stability/passivity_check.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/stability/passivity_check.hpp"
 
 namespace gearshift::stability {
 namespace {

@@ -9,7 +9,7 @@
 // different gearbox, or the same with a stronger synchronizer, must show a
 // clearly larger error. The metrics are checked on a synthetic recording
 // with known answers.
-#include "validation/replay.hpp"
+#include "gearshift/validation/replay.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -23,15 +23,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "core/input_error.hpp"
-#include "core/random.hpp"
-#include "core/stopped.hpp"
-#include "gearbox/gearbox_profile.hpp"
-#include "io/device_preset.hpp"
-#include "io/gearbox_loader.hpp"
-#include "io/recording.hpp"
-#include "session/simulation_session.hpp"
-#include "validation/shift_quality.hpp"
+#include "gearshift/core/input_error.hpp"
+#include "gearshift/core/random.hpp"
+#include "gearshift/core/stopped.hpp"
+#include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/recording.hpp"
+#include "gearshift/session/simulation_session.hpp"
+#include "gearshift/validation/shift_quality.hpp"
 
 namespace gearshift::validation {
 namespace {
