@@ -18,6 +18,10 @@ using Action = std::function<int()>;
 // Set by SIGINT/SIGTERM; long-running commands poll it.
 extern std::atomic<bool> g_stop_requested;
 
+// This process's command line, quoted for a POSIX shell where a word needs
+// it: what a telemetry log's provenance says made it.
+const std::string& command_line();
+
 void add_simulate_command(CLI::App& parent, Action& action);
 void add_device_command(CLI::App& parent, Action& action);
 void add_gearbox_command(CLI::App& parent, Action& action);

@@ -154,14 +154,31 @@ void print_selection(const gearbox::GearboxProfile& profile) {
 }
 
 // The profile against the device: its strokes must fit the workspace (an
-// InputError otherwise); a force budget below the profile's peak is a warning.
-void check_against_device(const gearbox::GearboxProfile& profile, const std::string& device) {
+// InputError otherwise), and every part's force the device's budget at the
+// knob. Returns the exit status: 1 when a part cannot be rendered, naming it.
+int check_against_device(const std::string& file, const gearbox::GearboxProfile& profile,
+                         const std::string& device) {
   const sim::LeverModel model = io::load_device_preset(device);
   session::check_gearbox_fits_device(profile, model);
-  const std::string warning = session::force_budget_warning(profile, model);
-  if (!warning.empty()) {
-    std::fprintf(stderr, "gearshift: warning: %s\n", warning.c_str());
+  const std::vector<session::ForceShortfall> shortfalls = session::force_shortfalls(profile, model);
+  const double budget_n = session::knob_force_budget_n(model.capabilities());
+  if (shortfalls.empty()) {
+    fmt::print(
+        "{}: ok ({}, {} gears in {} planes, fits {}: strokes in its workspace, peak "
+        "{:.1f} N within its {:.1f} N per knob axis)\n",
+        file, profile.name, profile.gears.size(), profile.planes.size(), device,
+        session::profile_peak_force_n(profile), budget_n);
+    return kExitOk;
   }
+  for (const session::ForceShortfall& s : shortfalls) {
+    fmt::print("{}: {} needs {:.1f} N ({}), {} gives at most {:.1f} N per knob axis\n", file,
+               s.part, s.peak_n, s.where, device, budget_n);
+  }
+  fmt::print(stderr,
+             "gearshift: {} cannot be rendered on {}: {} of its parts need more force than the "
+             "device gives (clipped, and a hand pushes through the walls)\n",
+             file, device, shortfalls.size());
+  return kExitFault;
 }
 
 }  // namespace
@@ -198,17 +215,16 @@ void add_gearbox_command(CLI::App& parent, Action& action) {
   auto file = std::make_shared<std::string>();
   auto device = std::make_shared<std::string>(io::kDefaultDevicePreset);
   CLI::App* check = cmd->add_subcommand(
-      "check", "Validate a gearbox profile and that it fits the device's workspace.");
+      "check",
+      "Validate a gearbox profile, that it fits the device's workspace and that the device "
+      "gives its forces (exit status 1 naming each part it cannot render).");
   check->add_option("gearbox", *file, "Gearbox name or path to a TOML file")->required();
-  check->add_option("--device", *device, "Device whose workspace the strokes must fit")
+  check->add_option("--device", *device, "Device whose workspace and force the profile must fit")
       ->default_str(std::string(io::kDefaultDevicePreset));
   check->callback([file, device, &action]() {
     action = [file, device]() {
       const gearbox::GearboxProfile profile = io::load_gearbox_profile(*file);
-      check_against_device(profile, *device);
-      fmt::print("{}: ok ({}, {} gears in {} planes, fits {})\n", *file, profile.name,
-                 profile.gears.size(), profile.planes.size(), *device);
-      return kExitOk;
+      return check_against_device(*file, profile, *device);
     };
   });
 }

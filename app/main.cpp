@@ -17,6 +17,24 @@ std::atomic<bool> g_stop_requested{false};
 
 namespace {
 
+std::string g_command_line;
+
+// A word as a POSIX shell reads it back: as it is when it holds only safe
+// characters, else in single quotes (a quote inside as '\'').
+std::string shell_quoted(const std::string& word) {
+  const bool safe = !word.empty() && word.find_first_not_of(
+                                         "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                         "0123456789@%+=:,./_-") == std::string::npos;
+  if (safe) {
+    return word;
+  }
+  std::string out = "'";
+  for (const char c : word) {
+    out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  }
+  return out + "'";
+}
+
 std::string first_line(std::string text) {
   const auto newline = text.find('\n');
   if (newline != std::string::npos) {
@@ -26,6 +44,10 @@ std::string first_line(std::string text) {
 }
 
 int run(int argc, char** argv) {
+  g_command_line = "gearshift";
+  for (int i = 1; i < argc; ++i) {
+    g_command_line += " " + shell_quoted(argv[i]);
+  }
   CLI::App app{
       "gearshift: real-time control of a haptic gearshift lever.\n"
       "Runs closed-loop sessions on the built-in simulated lever.",
@@ -79,6 +101,9 @@ int run(int argc, char** argv) {
 }
 
 }  // namespace
+
+const std::string& command_line() { return g_command_line; }
+
 }  // namespace gearshift::app
 
 int main(int argc, char** argv) {

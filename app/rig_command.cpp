@@ -141,8 +141,12 @@ void add_rig_command(CLI::App& parent, Action& action) {
   cmd->add_option(
       "--fault", args->options.faults,
       std::string("Inject a fault (repeatable): ") + std::string(rig::rig_fault_help()));
-  cmd->add_flag("--wait-for-knob", args->options.wait_for_knob,
-                "The operator's plan pauses while the knob lags it by more than a few mm");
+  // Paced by default, as `simulate`'s operator (SimulationOptions::wait_for_knob).
+  args->options.wait_for_knob = true;
+  cmd->add_flag("--wait-for-knob,!--no-wait-for-knob", args->options.wait_for_knob,
+                "The hand's plan pauses while the knob lags it by more than a few mm "
+                "(default; --no-wait-for-knob: the plan runs on its own clock)")
+      ->default_str("true");
   cmd->add_option("--duration", args->duration_s, "Serve this many seconds, then stop");
   cmd->add_option("--priority", args->priority, "SCHED_FIFO priority of the serving thread")
       ->check(CLI::Range(1, 99))

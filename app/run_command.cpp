@@ -152,6 +152,7 @@ void add_run_command(CLI::App& parent, Action& action) {
     if (cmd->count("--duration") > 0) {
       args->options.duration_s = args->duration_s;
     }
+    args->options.command_line = command_line();
     args->options.fault_dump_path = fault_dump_path(args->fault_dump, args->options.log_path);
     action = [args]() {
       io::CommandFiles files;

@@ -183,8 +183,13 @@ void add_simulate_command(CLI::App& parent, Action& action) {
                   "Motor ripple and cogging feed-forward: off, identify (calibration sweeps "
                   "first), model (the plant's own map), auto (identify with --gearbox)")
       ->default_str("auto");
-  cmd->add_flag("--wait-for-knob", args->options.wait_for_knob,
-                "The operator's plan pauses while the knob lags it by more than a few mm");
+  // The CLI's operator paces itself to the knob by default (SimulationOptions
+  // says why the library's does not).
+  args->options.wait_for_knob = true;
+  cmd->add_flag("--wait-for-knob,!--no-wait-for-knob", args->options.wait_for_knob,
+                "The operator's plan pauses while the knob lags it by more than a few mm "
+                "(default; --no-wait-for-knob: the plan runs on its own clock)")
+      ->default_str("true");
   cmd->add_option("--shift-speed", args->shift_speed_m_s,
                   "Peak speed of the operator's moves and shifts, m/s (default 0.5)");
   cmd->add_option("--method", args->options.stability,
@@ -230,6 +235,7 @@ void add_simulate_command(CLI::App& parent, Action& action) {
     if (cmd->count("--shift-speed") > 0) {
       args->options.shift_speed_m_s = args->shift_speed_m_s;
     }
+    args->options.command_line = command_line();
     args->options.fault_dump_path = fault_dump_path(args->fault_dump, args->options.log_path);
     action = [args]() {
       io::CommandFiles files;

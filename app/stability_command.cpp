@@ -51,6 +51,7 @@ struct WallArgs {
 void prepare(WallArgs& args) {
   io::CommandFiles files;
   files.named_input(args.options.device);
+  args.options.command_line = command_line();
   files.output_file(args.options.log_path, "--log");
   files.check(args.force);
   args.options.stop = &g_stop_requested;

@@ -3,7 +3,10 @@ include(GoogleTest)
 # gearshift_test(<target> SOURCES <files...> LIBS <libs...> [WHOLE])
 # Every GoogleTest test becomes a ctest test of its own (one process each),
 # unless WHOLE: then the executable is one ctest test, so that a suite's
-# SetUpTestSuite (an expensive shared fixture) runs once, not once per test.
+# SetUpTestSuite (an expensive shared fixture) runs once, not once per test,
+# and a module of many short tests (the device-independent math) starts one
+# process, not one per test: under the sanitizers a process start costs about
+# 0.05 s, which 400 such tests paid in make test's 2-core budget.
 function(gearshift_test target)
   cmake_parse_arguments(ARG "WHOLE" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${target} ${ARG_SOURCES})

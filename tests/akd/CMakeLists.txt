@@ -1,4 +1,4 @@
 file(GLOB GEARSHIFT_AKD_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 gearshift_test(gearshift_akd_tests
   SOURCES ${GEARSHIFT_AKD_TEST_SOURCES}
-  LIBS gearshift_akd)
+  LIBS gearshift_akd WHOLE)

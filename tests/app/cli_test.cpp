@@ -26,7 +26,9 @@
 #include "gearshift/core/statistics.hpp"
 #include "gearshift/io/csv_table.hpp"
 #include "gearshift/io/fault_dump.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
 #include "gearshift/io/recording.hpp"
+#include "gearshift/sim/hand.hpp"
 #include "source_tree.hpp"
 
 namespace {
@@ -198,15 +200,14 @@ TEST(Cli, GearboxShowDrawsThePatternAndEveryGear) {
   }
 }
 
-TEST(Cli, GearboxCheckAcceptsShippedFilesOnBothDevices) {
+TEST(Cli, GearboxCheckAcceptsEveryShippedFileOnTheAkdRig) {
   const std::string source = source_dir();
-  for (const char* name : {"c510", "c514", "c635"}) {
-    for (const char* device : {"thesis-akd", "thesis-dc"}) {
-      const CliResult r = run_cli(
-          {"gearbox", "check", source + "/data/gearboxes/" + name + ".toml", "--device", device});
-      EXPECT_EQ(r.status, 0) << name << " on " << device << ": " << r.err;
-      EXPECT_NE(r.out.find("ok"), std::string::npos);
-    }
+  for (const char* name : {"c510", "c514", "c635", "rd6"}) {
+    const CliResult r = run_cli({"gearbox", "check", source + "/data/gearboxes/" + name + ".toml",
+                                 "--device", "thesis-akd"});
+    EXPECT_EQ(r.status, 0) << name << ": " << r.err;
+    EXPECT_NE(r.out.find(": ok ("), std::string::npos) << r.out;
+    EXPECT_EQ(r.err, "");
   }
 }
 
@@ -287,6 +288,31 @@ TEST(Cli, CoContractedGripShiftsThroughEveryGearOfEveryShippedGearboxWithoutViol
   }
 }
 
+// The default operator waits for a knob the synchronizer holds (as a driver
+// does): with every grip it reaches every gear of every shipped gearbox, in
+// the profile's order. Before pacing was the default, C635 with the relaxed
+// grip reached 1 2 5 6 R, and the fingertip grip three or four gears of
+// C510, C514, C635 and RD6.
+TEST(Cli, DefaultOptionsReachEveryGearInOrderWithEveryGripOnEveryShippedGearbox) {
+  for (const std::string& box : gearshift::io::embedded_gearbox_names()) {
+    const gearshift::gearbox::GearboxProfile profile = gearshift::io::load_gearbox_profile(box);
+    std::vector<std::string> every_gear;
+    for (const auto& gear : profile.gears) {
+      every_gear.push_back(gear.name);
+    }
+    for (const gearshift::sim::GripPreset& grip : gearshift::sim::grip_presets()) {
+      SCOPED_TRACE(box + " with the " + grip.name + " grip");
+      const CliResult r = run_cli(
+          {"simulate", "--gearbox", box, "--grip", grip.name, "--json", "--fault-dump", "none"});
+      ASSERT_EQ(r.status, 0) << r.err;
+      const nlohmann::json summary = nlohmann::json::parse(r.out);
+      EXPECT_EQ(summary.at("gears_reached").get<std::vector<std::string>>(), every_gear);
+      EXPECT_EQ(summary.at("violations").get<int>(), 0) << summary.at("violation_counts");
+      EXPECT_EQ(summary.at("fault"), "none");
+    }
+  }
+}
+
 TEST(Cli, UnknownGearboxForSimulateIsRejected) {
   const CliResult r = run_cli({"simulate", "--gearbox", "c999"});
   expect_one_line_error(r, "--gearbox: unknown gearbox 'c999'");
@@ -344,10 +370,23 @@ TEST(Cli, SameSeedGivesByteIdenticalLogsAndAnotherSeedDoesNot) {
   ASSERT_EQ(with("11", dir / "a.csv").status, 0);
   ASSERT_EQ(with("11", dir / "b.csv").status, 0);
   ASSERT_EQ(with("12", dir / "c.csv").status, 0);
-  const std::string a = slurp(dir / "a.csv");
+  // The provenance's command line names each run's own log; all else is equal.
+  const auto without_command = [](const fs::path& log) {
+    std::string text = slurp(log);
+    const std::string expected =
+        "# command: gearshift simulate --duration 1.5 --maneuver "
+        "'move:0.02,0.03;press:engagement:20:0.3' --seed ";
+    const std::size_t at = text.find(expected);
+    EXPECT_NE(at, std::string::npos) << text.substr(0, 400);
+    if (at != std::string::npos) {
+      text.erase(at, text.find('\n', at) - at);
+    }
+    return text;
+  };
+  const std::string a = without_command(dir / "a.csv");
   EXPECT_GT(line_count(a), 1500);
-  EXPECT_EQ(a, slurp(dir / "b.csv"));
-  EXPECT_NE(a, slurp(dir / "c.csv"));  // thesis-akd's encoder noise follows the seed
+  EXPECT_EQ(a, without_command(dir / "b.csv"));
+  EXPECT_NE(a, without_command(dir / "c.csv"));  // thesis-akd's encoder noise follows the seed
 }
 
 // These runs are about the stop: on a loaded 2-core machine even a SCHED_FIFO
@@ -373,7 +412,14 @@ TEST(Cli, SigintStopsWithZeroTorqueAndAFlushedLog) {
   ASSERT_NE(ticks_at, std::string::npos);
   const long ticks = std::strtol(r.out.c_str() + ticks_at + 9, nullptr, 10);
   EXPECT_GT(ticks, 100);
-  EXPECT_EQ(line_count(text), ticks + 2);
+  // (the provenance's '#' lines before the header are not rows)
+  long provenance_lines = 0;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line) && line.rfind('#', 0) == 0;) {
+    ++provenance_lines;
+  }
+  EXPECT_GT(provenance_lines, 5);
+  EXPECT_EQ(line_count(text), ticks + 2 + provenance_lines);
   const gearshift::io::CsvTable table = gearshift::io::read_numeric_csv(log.string());
   const auto column = [&table](const char* name) {
     const auto it = std::find(table.header.begin(), table.header.end(), name);

@@ -75,7 +75,10 @@ std::vector<std::map<std::string, double>> read_log(const fs::path& path) {
   std::ifstream in(path);
   std::string line;
   std::vector<std::string> header;
-  if (std::getline(in, line)) {
+  while (std::getline(in, line) && line.rfind('#', 0) == 0) {
+    // the log's provenance lines
+  }
+  if (!line.empty()) {
     std::istringstream cells(line);
     for (std::string cell; std::getline(cells, cell, ',');) {
       header.push_back(cell);
@@ -146,13 +149,16 @@ void expect_the_sequence_as_on_the_built_in_device(RigSession& test, int rate_hz
   const CliResult reference = testing_support::run_process(
       cli_path(),
       {"simulate", "--device", "thesis-akd", "--gearbox", "c635", "--grip", "firm", "--maneuver",
-       kSequence, "--rate", rate, "--ripple-compensation", "off", "--fault-dump", "none", "--json"},
+       kSequence, "--no-wait-for-knob", "--rate", rate, "--ripple-compensation", "off",
+       "--fault-dump", "none", "--json"},
       test.dir(), options);
   ASSERT_EQ(reference.status, 0) << reference.err;
   const json expected = parse_json(reference.out);
 
+  // Both hands unpaced: the bus path is compared, not how each hand waited
+  // for its knob (the rig's would wait on the wall clock, with its jitter).
   const CliResult run = test.on_rig(
-      std::string("--grip firm --gearbox c635 --maneuver ") + kSequence,
+      std::string("--grip firm --gearbox c635 --no-wait-for-knob --maneuver ") + kSequence,
       "exec \"$GEARSHIFT\" run --device ethercat:ecm0 --gearbox c635 --rate " + rate +
           " --duration 6 --fault-dump none --json" + kLoadedMachine + kLoadedMachineSilence);
   ASSERT_EQ(run.status, 0) << run.err << test.rig_text();
@@ -427,9 +433,10 @@ TEST_F(RigServe, TheDashboardShowsADriveFaultLatchedUntilItsResetAndSigintDisabl
     script << kServeClient;
   }
   // The rig's hand shifts into first and back; the engagement drive faults
-  // at 1.5 s of its clock, in neutral, for 0.3 s.
+  // at 1.5 s of its clock, in neutral, for 0.3 s (the plan on its own clock:
+  // a paced hand would wait for the knob while the drive is faulted).
   const CliResult run = on_rig(
-      "--grip firm --gearbox c635 --maneuver sequence:N,1,N "
+      "--grip firm --gearbox c635 --maneuver sequence:N,1,N --no-wait-for-knob "
       "--fault drive-fault:engagement:501@1.5+0.3",
       std::string("exec /usr/bin/python3 \"$OUT/serve_client.py\" \"--fault-dump "
                   "$OUT/dump.csv") +

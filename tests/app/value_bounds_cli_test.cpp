@@ -1,17 +1,20 @@
 // The CLI on values outside their plausible ranges (exit status 2 and one
 // line naming the file, its line and the key, or the option), and on sessions
 // that fail their own checks (exit status 1 and one line naming the check).
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include "cli_process.hpp"
 #include "gearshift/io/embedded_presets.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
 #include "input_error_text.hpp"
 #include "shipped_files.hpp"
 
@@ -145,7 +148,10 @@ TEST(CliValueBounds, ASessionWhoseWallsLetTheKnobThroughExitsOneNamingTheCheck) 
       replaced(testing_support::shipped_text(io::embedded_gearboxes(), "c635"),
                "wall_stiffness_n_per_m = 60000.0", "wall_stiffness_n_per_m = 1000");
   const std::string file = written("soft.toml", soft);
-  const CliResult r = gearshift({"simulate", "--gearbox", file, "--json", "--fault-dump", "none"});
+  // The unpaced hand: its plan runs on into the walls (a paced one waits at
+  // them, as a driver would, and a wall of 1 N/mm then holds it).
+  const CliResult r = gearshift(
+      {"simulate", "--gearbox", file, "--no-wait-for-knob", "--json", "--fault-dump", "none"});
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_EQ(testing_support::count_lines(r.err), 1) << r.err;
   EXPECT_EQ(r.err.rfind("gearshift: simulate: check interlock failed: ", 0), 0u) << r.err;
@@ -156,13 +162,25 @@ TEST(CliValueBounds, ASessionWhoseWallsLetTheKnobThroughExitsOneNamingTheCheck) 
   EXPECT_TRUE(json["checks"]["rendered_force"]["passed"].get<bool>());
 }
 
-TEST(CliValueBounds, TheWeakerPresetRendersTheGearboxClippedWithAWarningAndPasses) {
+TEST(CliValueBounds, GearboxCheckNamesEachGearTheWeakerPresetCannotRenderAndFails) {
+  const gearshift::gearbox::GearboxProfile c635 = gearshift::io::load_gearbox_profile("c635");
   const CliResult check = gearshift({"gearbox", "check", "c635", "--device", "thesis-dc"});
-  EXPECT_EQ(check.status, 0) << check.err;
-  EXPECT_EQ(check.err,
-            "gearshift: warning: device thesis-dc gives at most 41.9 N per knob axis, below the "
-            "profile's peak force of 93.0 N: forces above it are clipped, and a hand can push "
-            "through the walls\n");
+  EXPECT_EQ(check.status, 1) << check.err;
+  EXPECT_EQ(testing_support::count_lines(check.err), 1) << check.err;
+  EXPECT_EQ(check.err.rfind("gearshift: c635 cannot be rendered on thesis-dc: ", 0), 0u)
+      << check.err;
+  // Each gear whose curves go above the 41.9 N budget is named with its peak,
+  // and no gear within it is.
+  int named = 0;
+  for (const auto& gear : c635.gears) {
+    const double peak_n = std::max({gear.push.peak_abs(), gear.pull.peak_abs()});
+    const std::string line = fmt::format("c635: gear {} needs {:.1f} N", gear.name, peak_n);
+    EXPECT_EQ(check.out.find(line) != std::string::npos, peak_n > 41.9) << line << check.out;
+    named += peak_n > 41.9 ? 1 : 0;
+  }
+  EXPECT_GT(named, 0);
+  EXPECT_NE(check.out.find("thesis-dc gives at most 41.9 N per knob axis"), std::string::npos)
+      << check.out;
   const CliResult akd = gearshift({"gearbox", "check", "c635", "--device", "thesis-akd"});
   EXPECT_EQ(akd.status, 0) << akd.err;
   EXPECT_EQ(akd.err, "");

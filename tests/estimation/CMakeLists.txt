@@ -4,4 +4,4 @@ gearshift_test(gearshift_estimation_tests
     anti_spike_test.cpp
     foaw_test.cpp
     estimator_factory_test.cpp
-  LIBS gearshift_estimation)
+  LIBS gearshift_estimation WHOLE)

@@ -412,6 +412,26 @@ TEST_F(CsvTelemetryLoggerTest, LogsEverySampleInOrderAndReadsBackExactly) {
   }
 }
 
+TEST_F(CsvTelemetryLoggerTest, ProvenanceLinesComeBeforeTheHeaderOneLineEach) {
+  const std::string path = log_path("run.csv");
+  {
+    CsvTelemetryLogger logger(path, *ring_,
+                              {{"device", "thesis-dc"},
+                               {"gearbox", "c635"},
+                               {"command", "gearshift simulate\n--seed 2\r"}});
+    produce(*ring_, 3);
+    ASSERT_TRUE(logger.stop());
+  }
+  const std::vector<std::string> lines = read_lines(path);
+  ASSERT_EQ(lines.size(), 3U + 1U + 3U);
+  EXPECT_EQ(lines[0], "# device: thesis-dc");
+  EXPECT_EQ(lines[1], "# gearbox: c635");
+  // A line break inside a value would end the comment and start a row.
+  EXPECT_EQ(lines[2], "# command: gearshift simulate --seed 2 ");
+  EXPECT_EQ(lines[3], CsvTelemetryLogger::header());
+  EXPECT_TRUE(row_matches(lines[4], make_sample(0)));
+}
+
 TEST_F(CsvTelemetryLoggerTest, EqualRunsGiveByteIdenticalFilesWhateverTheTiming) {
   constexpr std::uint64_t kSamples = 12000;
   const std::string first = log_path("first.csv");
@@ -474,7 +494,7 @@ TEST_F(CsvTelemetryLoggerTest, OnSampleSeesEverySampleInOrderOnTheLoggerThread) 
   bool called_on_test_thread = false;
   const std::thread::id test_thread = std::this_thread::get_id();
 
-  CsvTelemetryLogger logger(log_path("run.csv"), *ring_, [&](const TelemetrySample& sample) {
+  CsvTelemetryLogger logger(log_path("run.csv"), *ring_, {}, [&](const TelemetrySample& sample) {
     seen_ticks.push_back(sample.tick);
     seen_ramp.push_back(sample.ramp_scale);
     called_on_test_thread = called_on_test_thread || std::this_thread::get_id() == test_thread;

@@ -1,5 +1,6 @@
 #include "gearshift/io/gearbox_writer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <filesystem>
@@ -110,6 +111,32 @@ TEST(GearboxWriter, RoundTripsEveryShippedProfileExactly) {
     const GearboxProfile original = load_gearbox_profile(name);
     expect_same_profile(original, round_trip(original));
   }
+}
+
+TEST(GearboxFingerprint, IsTheSameForTheSameContentWhateverTheFilesCommentsOrLayout) {
+  const GearboxProfile c635 = load_gearbox_profile("c635");
+  const std::string text = format_gearbox_profile(c635);
+  const GearboxProfile reparsed =
+      parse_gearbox_profile("# a comment the writer does not keep\n\n" + text, "edited.toml");
+  EXPECT_EQ(gearbox_profile_fingerprint(reparsed), gearbox_profile_fingerprint(c635));
+  EXPECT_EQ(gearbox_profile_fingerprint(c635).rfind("fnv1a64:", 0), 0U);
+  EXPECT_EQ(gearbox_profile_fingerprint(c635).size(), 8U + 16U);
+}
+
+TEST(GearboxFingerprint, ChangesWithOneKnotAndDiffersBetweenShippedProfiles) {
+  const GearboxProfile c635 = load_gearbox_profile("c635");
+  GearboxProfile edited = c635;
+  GearProfile& first = edited.gears.front();
+  std::vector<double> y = first.push.y();
+  y[y.size() / 2] += 0.5;
+  first.push = Curve(first.push.x(), y, first.push.interpolation(), "gears[0].push");
+  EXPECT_NE(gearbox_profile_fingerprint(edited), gearbox_profile_fingerprint(c635));
+  std::vector<std::string> fingerprints;
+  for (const std::string& name : embedded_gearbox_names()) {
+    fingerprints.push_back(gearbox_profile_fingerprint(load_gearbox_profile(name)));
+  }
+  std::sort(fingerprints.begin(), fingerprints.end());
+  EXPECT_EQ(std::adjacent_find(fingerprints.begin(), fingerprints.end()), fingerprints.end());
 }
 
 TEST(GearboxWriter, KeepsMonotoneCubicInterpolation) {

@@ -29,6 +29,18 @@ using CliRun = gearshift::testing_support::CliResult;
 
 std::string read_file(const fs::path& path) { return gearshift::testing_support::read_text(path); }
 
+// How many '#' lines a CSV starts with (a log's provenance, a recording's metadata).
+std::size_t leading_comment_lines(const std::string& text) {
+  std::size_t lines = 0;
+  for (std::size_t at = 0; at < text.size() && text[at] == '#'; at = text.find('\n', at) + 1) {
+    ++lines;
+    if (text.find('\n', at) == std::string::npos) {
+      break;
+    }
+  }
+  return lines;
+}
+
 std::size_t count_lines(const std::string& text) {
   return static_cast<std::size_t>(gearshift::testing_support::count_lines(text));
 }
@@ -53,12 +65,14 @@ CliRun run_cli(const std::vector<std::string>& args,
       options);
 }
 
-// A short session on c635 through the CLI: 1st and back.
+// A short session on c635 through the CLI: 1st and back, the plan on its own
+// clock (the paced default hand goes 7.7 mm into gear 2's gate on its way
+// back, a figure of its own in the report).
 fs::path simulated_log(const fs::path& dir) {
   const fs::path log = dir / "session.csv";
-  const CliRun run =
-      run_cli({"simulate", "--gearbox", "c635", "--grip", "firm", "--method", "tdpa", "--maneuver",
-               "sequence:N,1,N", "--fault-dump", "none", "--log", log.string()});
+  const CliRun run = run_cli({"simulate", "--gearbox", "c635", "--grip", "firm", "--method", "tdpa",
+                              "--maneuver", "sequence:N,1,N", "--no-wait-for-knob", "--fault-dump",
+                              "none", "--log", log.string()});
   EXPECT_EQ(run.status, 0) << run.err;
   return log;
 }
@@ -205,9 +219,13 @@ TEST(ReportCli, ABadLogExitsTwoWithOneLineNamingTheFileAndLineAndWritesNothing) 
   const fs::path dir = test_dir();
   const fs::path log = simulated_log(dir);
   std::string text = read_file(log);
-  // Line 3 (the second data row): its time becomes text.
-  const std::size_t line3 = text.find('\n', text.find('\n') + 1) + 1;
-  const std::size_t time_field = text.find(',', line3) + 1;
+  // The second data row, after the provenance lines and the header: its time becomes text.
+  const std::size_t comments = leading_comment_lines(text);
+  std::size_t second_row = 0;
+  for (std::size_t line = 0; line < comments + 2; ++line) {
+    second_row = text.find('\n', second_row) + 1;
+  }
+  const std::size_t time_field = text.find(',', second_row) + 1;
   text.replace(time_field, text.find(',', time_field) - time_field, "soon");
   const fs::path bad = dir / "bad.csv";
   std::ofstream(bad) << text;
@@ -215,7 +233,9 @@ TEST(ReportCli, ABadLogExitsTwoWithOneLineNamingTheFileAndLineAndWritesNothing) 
   const CliRun run = run_cli({"report", bad.string(), "-o", report.string()});
   EXPECT_EQ(run.status, 2);
   EXPECT_EQ(count_lines(run.err), 1U) << run.err;
-  EXPECT_NE(run.err.find(bad.string() + ":3:"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find(bad.string() + ":" + std::to_string(comments + 3) + ":"),
+            std::string::npos)
+      << run.err;
   EXPECT_NE(run.err.find("time_s"), std::string::npos) << run.err;
   expect_nothing_written(report);
 }
@@ -232,8 +252,11 @@ TEST(ReportCli, ARecordingGivenAsTheLogExitsTwoOnItsHeader) {
   const CliRun run = run_cli({"report", recording_path.string(), "-o", report.string()});
   EXPECT_EQ(run.status, 2);
   EXPECT_EQ(count_lines(run.err), 1U) << run.err;
-  // Line 2: the header, after the metadata line.
-  EXPECT_NE(run.err.find(recording_path.string() + ":2:"), std::string::npos) << run.err;
+  // The header's line: after the metadata lines (the log's provenance and "gearbox").
+  const std::string header_line =
+      std::to_string(leading_comment_lines(read_file(recording_path)) + 1);
+  EXPECT_NE(run.err.find(recording_path.string() + ":" + header_line + ":"), std::string::npos)
+      << run.err;
   EXPECT_NE(run.err.find("header"), std::string::npos) << run.err;
   expect_nothing_written(report);
 }

@@ -16,6 +16,7 @@
 
 #include "gearshift/core/input_error.hpp"
 #include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_writer.hpp"
 #include "gearshift/session/simulation_session.hpp"
 #include "gearshift/session/stability_experiments.hpp"
 #include "gearshift/validation/replay.hpp"
@@ -256,9 +257,22 @@ TEST(ReportCurveDifference, BinsThatOnlyOneCurveFillDoNotCount) {
   EXPECT_DOUBLE_EQ(d.peak_n, 4.0);
 }
 
+// A copy of `log` without its provenance lines: a log as other tools write it.
+fs::path without_provenance(const std::string& log, const std::string& name) {
+  const fs::path out_path = scratch(name);
+  std::ifstream in(log);
+  std::ofstream out(out_path);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind('#', 0) != 0) {
+      out << line << "\n";
+    }
+  }
+  return out_path;
+}
+
 TEST_F(ReportData, WithoutAProfileTheGearFiguresAreSkippedAndANoteSaysWhy) {
   ReportOptions options;
-  options.log_path = *log_path_;
+  options.log_path = without_provenance(*log_path_, "no-provenance.csv").string();
   options.stability.enabled = false;
   const ReportInputs inputs = gearshift::report::load_report_inputs(options);
   EXPECT_FALSE(inputs.profile.has_value());
@@ -302,6 +316,46 @@ TEST_F(ReportData, AGearboxMetadataLineThatDoesNotLoadBecomesANote) {
   EXPECT_FALSE(inputs.profile.has_value());
   ASSERT_FALSE(inputs.notes.empty());
   EXPECT_NE(inputs.notes.front().find("no-such-box"), std::string::npos) << inputs.notes.front();
+}
+
+TEST(ReportProvenance, ALogOfAnotherDeviceAndGearboxGivesAReportNamingBoth) {
+  const fs::path log = scratch("thesis-dc-c635.csv");
+  gearshift::session::SimulationOptions session;
+  session.device = "thesis-dc";
+  session.gearbox = "c635";
+  session.maneuver = {"hold:0.2"};
+  session.command_line = "gearshift simulate --device thesis-dc --gearbox c635";
+  session.log_path = log.string();
+  ASSERT_EQ(gearshift::session::run_simulation(session).fault, "none");
+
+  ReportOptions options;
+  options.log_path = log.string();
+  options.stability.enabled = false;
+  const ReportInputs inputs = gearshift::report::load_report_inputs(options);
+  EXPECT_EQ(inputs.device, "thesis-dc");
+  ASSERT_TRUE(inputs.profile.has_value());
+  EXPECT_EQ(inputs.profile->name, gearshift::io::load_gearbox_profile("c635").name);
+  EXPECT_EQ(inputs.profile_source, "metadata of " + log.string());
+  const json data = gearshift::report::build_report_data(inputs, options);
+  EXPECT_EQ(data.at("inputs").at("device").at("name"), "thesis-dc");
+  EXPECT_EQ(data.at("inputs").at("profile").at("name"), inputs.profile->name);
+  const json& metadata = data.at("inputs").at("log").at("metadata");
+  EXPECT_EQ(metadata.at("command"), session.command_line);
+  EXPECT_EQ(metadata.at("gearbox_fingerprint"),
+            gearshift::io::gearbox_profile_fingerprint(*inputs.profile));
+  EXPECT_EQ(metadata.at("engagement_method"), "tdpa");
+  EXPECT_EQ(metadata.at("seed"), "1");
+  EXPECT_EQ(data.at("notes").dump().find("fingerprint"), std::string::npos) << data.at("notes");
+}
+
+TEST_F(ReportData, AProfileOtherThanTheOneTheLogRenderedIsSaidInANote) {
+  ReportOptions options;
+  options.log_path = *log_path_;
+  options.profile = "c514";
+  const ReportInputs inputs = gearshift::report::load_report_inputs(options);
+  const std::string notes = json(inputs.notes).dump();
+  EXPECT_NE(notes.find("rendered with a gearbox of fingerprint"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("'c635'"), std::string::npos) << notes;
 }
 
 TEST_F(ReportData, AnUnknownProfileOptionIsAnInputError) {

@@ -130,7 +130,9 @@ std::vector<LogRow> read_log(const std::string& path) {
   std::ifstream in(path);
   EXPECT_TRUE(in.good()) << "cannot open " << path;
   std::string line;
-  std::getline(in, line);
+  while (std::getline(in, line) && line.rfind('#', 0) == 0) {
+    // the log's provenance lines
+  }
   std::vector<std::string> header;
   {
     std::stringstream fields(line);

@@ -4,4 +4,4 @@ gearshift_test(gearshift_stability_tests
     port_energy_test.cpp
     methods_test.cpp
     method_ranges_test.cpp
-  LIBS gearshift_stability)
+  LIBS gearshift_stability WHOLE)

@@ -1,5 +1,6 @@
 #include "gearshift/io/csv_logger.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <charconv>
@@ -58,7 +59,7 @@ std::string error_text(int error_number) {
 }  // namespace
 
 CsvTelemetryLogger::CsvTelemetryLogger(
-    const std::string& path, control::TelemetryRing& ring,
+    const std::string& path, control::TelemetryRing& ring, const LogMetadata& metadata,
     std::function<void(const control::TelemetrySample&)> on_sample)
     : path_(path), partial_path_(path + ".partial"), ring_(ring), on_sample_(std::move(on_sample)) {
   const std::filesystem::path file_path(path_);
@@ -93,7 +94,17 @@ CsvTelemetryLogger::CsvTelemetryLogger(
   // setvbuf may only fail for bad arguments; the default buffer is still correct then.
   static_cast<void>(std::setvbuf(file_, file_buffer_.data(), _IOFBF, file_buffer_.size()));
 
-  if (std::fputs(kHeader, file_) == EOF || std::fputc('\n', file_) == EOF) {
+  const auto one_line = [](std::string text) {
+    std::replace_if(
+        text.begin(), text.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
+    return text;
+  };
+  std::string preamble;
+  for (const auto& [key, value] : metadata) {
+    preamble += "# " + one_line(key) + ": " + one_line(value) + "\n";
+  }
+  if (std::fputs(preamble.c_str(), file_) == EOF || std::fputs(kHeader, file_) == EOF ||
+      std::fputc('\n', file_) == EOF) {
     io_error_ = true;
   }
 

@@ -3,6 +3,8 @@
 // log that exists is complete; stop() drains everything first, so a Ctrl-C
 // loses no sample that left the tick. Numbers are printed in shortest
 // round-trip form (std::to_chars), so equal runs give byte-identical files.
+// Before the header come the log's provenance lines, "# key: value"
+// (docs/telemetry.md): what made the log, which `gearshift report` reads.
 #pragma once
 
 #include <atomic>
@@ -11,17 +13,23 @@
 #include <functional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "gearshift/control/telemetry.hpp"
 
 namespace gearshift::io {
 
+// "key: value" pairs, in order; a line break in a value is written as a space.
+using LogMetadata = std::vector<std::pair<std::string, std::string>>;
+
 class CsvTelemetryLogger {
  public:
-  // Opens <path>.partial; throws InputError("--log", ...) if it cannot.
+  // Opens <path>.partial and writes `metadata` as "# key: value" lines, then
+  // the header; throws InputError("--log", ...) if it cannot open the file.
   // on_sample, if set, sees every sample on the logger thread (statistics).
   CsvTelemetryLogger(const std::string& path, control::TelemetryRing& ring,
+                     const LogMetadata& metadata = {},
                      std::function<void(const control::TelemetrySample&)> on_sample = {});
   ~CsvTelemetryLogger();
   CsvTelemetryLogger(const CsvTelemetryLogger&) = delete;

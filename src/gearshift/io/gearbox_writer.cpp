@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -177,6 +178,16 @@ void write_gearbox_profile(const std::string& path, const gearbox::GearboxProfil
   // that would not load, before anything is written.
   static_cast<void>(parse_gearbox_profile(text, path));
   write_file_atomically(path, text);
+}
+
+std::string gearbox_profile_fingerprint(const gearbox::GearboxProfile& profile) {
+  // FNV-1a, 64 bits: offset basis and prime of draft-eastlake-fnv, section 2.
+  std::uint64_t hash = 14695981039346656037ULL;
+  for (const char c : format_gearbox_profile(profile)) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= 1099511628211ULL;
+  }
+  return fmt::format("fnv1a64:{:016x}", hash);
 }
 
 }  // namespace gearshift::io

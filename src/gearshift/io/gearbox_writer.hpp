@@ -12,7 +12,8 @@
 
 namespace gearshift::io {
 
-// TOML text of `profile` (format version 1). Does not validate; a profile
+// TOML text of `profile` (the oldest format version that holds it,
+// GearboxProfile::format_version()). Does not validate; a profile
 // that the loader would reject gives text that the loader rejects.
 std::string format_gearbox_profile(const gearbox::GearboxProfile& profile);
 
@@ -21,5 +22,12 @@ std::string format_gearbox_profile(const gearbox::GearboxProfile& profile);
 // and writes it through <path>.partial and a rename. Throws InputError(path,
 // ...) if the file cannot be written.
 void write_gearbox_profile(const std::string& path, const gearbox::GearboxProfile& profile);
+
+// A fingerprint of the profile's content: "fnv1a64:" and 16 hex digits, the
+// 64-bit FNV-1a hash (Fowler, Noll and Vo; IETF draft-eastlake-fnv) of
+// format_gearbox_profile's text. Two profiles that render alike have the same
+// fingerprint whatever their file's comments or layout; it tells a log's
+// gearbox from an edited one, and is not a cryptographic hash.
+std::string gearbox_profile_fingerprint(const gearbox::GearboxProfile& profile);
 
 }  // namespace gearshift::io

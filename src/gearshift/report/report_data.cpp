@@ -16,6 +16,7 @@
 #include "gearshift/gearbox/state_machines.hpp"
 #include "gearshift/io/device_preset.hpp"
 #include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_writer.hpp"
 #include "gearshift/session/simulation_session.hpp"
 #include "gearshift/session/stability_experiments.hpp"
 #include "gearshift/stability/method_factory.hpp"
@@ -362,6 +363,18 @@ ReportInputs load_report_inputs(const ReportOptions& options, const std::atomic<
           "No gearbox profile (give --profile NAME|FILE, or a 'gearbox:' metadata line in the "
           "log or the recording): the per-gear force figures, the gate walls and the "
           "shift-quality metrics are skipped.");
+    }
+  }
+  // The log's provenance names the gearbox it rendered by its content's
+  // fingerprint: a profile edited since, or another one, is said so.
+  const std::optional<std::string> rendered = inputs.log.meta("gearbox_fingerprint");
+  if (inputs.profile && rendered && !rendered->empty()) {
+    const std::string loaded = io::gearbox_profile_fingerprint(*inputs.profile);
+    if (loaded != *rendered) {
+      inputs.notes.push_back(fmt::format(
+          "The log was rendered with a gearbox of fingerprint {} ('{}'); the profile this report "
+          "uses ({}) has {}: its figures compare the log with a different profile.",
+          *rendered, inputs.log.meta("gearbox").value_or(""), inputs.profile_source, loaded));
     }
   }
   if (!options.device.empty()) {

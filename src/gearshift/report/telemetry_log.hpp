@@ -20,7 +20,7 @@ namespace gearshift::report {
 
 struct TelemetryLog {
   std::string origin;  // the file, for messages
-  // '#' lines before the header (the logger writes none; other tools may):
+  // '#' lines before the header (the logger's provenance, or another tool's):
   // "key: value" pairs, lines without a colon with an empty key.
   std::vector<std::pair<std::string, std::string>> metadata;
   std::vector<double> time_s;

@@ -104,7 +104,27 @@ SimulationOptions control_options(const DeviceSessionOptions& options) {
   out.estimator = options.estimator;
   out.ripple_compensation = options.ripple_compensation;
   out.communication_timeout_s = options.communication_timeout_s;
+  out.gearbox = options.gearbox;
+  out.command_line = options.command_line;
   return out;
+}
+
+// A bus session's provenance: the session's, with the bus and the torque
+// limit, and without the simulated hand (a person holds the knob).
+io::LogMetadata device_session_provenance(const DeviceSessionOptions& options,
+                                          const SimulationOptions& control,
+                                          const sim::LeverModel& model, double rate_hz,
+                                          const gearbox::GearboxProfile& profile) {
+  SimulationOptions on_the_bus = control;
+  on_the_bus.realtime = true;  // the bus cycle's wall clock
+  io::LogMetadata lines = log_provenance(on_the_bus, model, rate_hz, &profile, {});
+  std::erase_if(lines, [](const auto& line) {
+    return line.first == "grip" || line.first == "seed" || line.first == "maneuver";
+  });
+  lines.emplace_back("bus", options.device);
+  lines.emplace_back("torque_limit",
+                     fmt::format("{:g} of the preset's peak torque", options.torque_limit));
+  return lines;
 }
 
 }  // namespace
@@ -147,7 +167,9 @@ DeviceSessionResult run_device_session(const DeviceSessionOptions& options,
   ControlStack stack(device, model, control, rate_hz, &profile);
   std::unique_ptr<io::CsvTelemetryLogger> logger;
   if (!options.log_path.empty()) {
-    logger = std::make_unique<io::CsvTelemetryLogger>(options.log_path, stack.telemetry());
+    logger = std::make_unique<io::CsvTelemetryLogger>(
+        options.log_path, stack.telemetry(),
+        device_session_provenance(options, control, model, rate_hz, profile));
   }
   DeviceSessionHook hook(stack, profile.gears.size(), stop);
 

@@ -39,6 +39,7 @@ struct DeviceSessionOptions {
   std::optional<double> duration_s;       // default: until stopped
   std::string log_path;
   std::string fault_dump_path;
+  std::string command_line;  // for the log's provenance lines (log_provenance)
   std::string stability{"auto"};
   std::string selection_stability;
   std::string engagement_stability;

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <initializer_list>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -19,6 +21,7 @@
 #include "gearshift/io/device_preset.hpp"
 #include "gearshift/io/fault_dump.hpp"
 #include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/gearbox_writer.hpp"
 #include "gearshift/kinematics/spherical_lever.hpp"
 #include "gearshift/session/ripple_identification.hpp"
 #include "gearshift/session/session_tracker.hpp"
@@ -102,19 +105,47 @@ double profile_peak_force_n(const gearbox::GearboxProfile& profile) {
   return peak_n;
 }
 
+std::vector<ForceShortfall> force_shortfalls(const gearbox::GearboxProfile& profile,
+                                             const sim::LeverModel& model) {
+  const double budget_n = knob_force_budget_n(model.capabilities());
+  std::vector<ForceShortfall> out;
+  const auto check =
+      [&](std::string part,
+          std::initializer_list<std::pair<const char*, const gearbox::Curve*>> curves) {
+        ForceShortfall worst{std::move(part), "", 0.0};
+        for (const auto& [where, curve] : curves) {
+          if (!curve->empty() && curve->peak_abs() > worst.peak_n) {
+            worst.where = where;
+            worst.peak_n = curve->peak_abs();
+          }
+        }
+        if (worst.peak_n > budget_n) {
+          out.push_back(std::move(worst));
+        }
+      };
+  for (const gearbox::GearProfile& gear : profile.gears) {
+    check("gear " + gear.name,
+          {{"push", &gear.push}, {"pull", &gear.pull}, {"across the gate", &gear.across}});
+  }
+  check("crossgate", {{"across the lane", &profile.selection.crossgate}});
+  check("reverse inhibitor", {{"across the lane", &profile.selection.reverse}});
+  return out;
+}
+
 std::string force_budget_warning(const gearbox::GearboxProfile& profile,
                                  const sim::LeverModel& model) {
-  const double budget_n = knob_force_budget_n(model.capabilities());
-  const double peak_n = profile_peak_force_n(profile);
-  if (budget_n >= peak_n) {
+  const std::vector<ForceShortfall> shortfalls = force_shortfalls(profile, model);
+  if (shortfalls.empty()) {
     return {};
   }
-  char line[320];
-  std::snprintf(line, sizeof line,
-                "device %s gives at most %.1f N per knob axis, below the profile's peak force of "
-                "%.1f N: forces above it are clipped, and a hand can push through the walls",
-                model.name.c_str(), budget_n, peak_n);
-  return line;
+  std::string parts;
+  for (const ForceShortfall& s : shortfalls) {
+    parts += fmt::format("{}{} ({:.1f} N)", parts.empty() ? "" : ", ", s.part, s.peak_n);
+  }
+  return fmt::format(
+      "device {} gives at most {:.1f} N per knob axis, below the peak force of {}: forces "
+      "above it are clipped, and a hand can push through the walls",
+      model.name, knob_force_budget_n(model.capabilities()), parts);
 }
 
 bool wall_gave_way_below_limits(const render::GearboxRenderer& gearbox,
@@ -563,6 +594,47 @@ void check_communication_timeout(double timeout_s, double rate_hz) {
   }
 }
 
+io::LogMetadata log_provenance(const SimulationOptions& options, const sim::LeverModel& model,
+                               double rate_hz, const gearbox::GearboxProfile* profile,
+                               const std::vector<std::string>& maneuver) {
+  io::LogMetadata lines;
+  lines.emplace_back("gearshift", GEARSHIFT_VERSION);
+  if (!options.command_line.empty()) {
+    lines.emplace_back("command", options.command_line);
+  }
+  lines.emplace_back("device", model.name);
+  lines.emplace_back("device_description", model.description);
+  if (profile != nullptr) {
+    // A file as an absolute path, so that `gearshift report` finds it from
+    // any directory; a shipped profile by its name.
+    const bool is_file =
+        std::filesystem::exists(options.gearbox) && !std::filesystem::is_directory(options.gearbox);
+    lines.emplace_back(
+        "gearbox", is_file ? std::filesystem::absolute(options.gearbox).string() : options.gearbox);
+    lines.emplace_back("gearbox_name", profile->name);
+    lines.emplace_back("gearbox_fingerprint", io::gearbox_profile_fingerprint(*profile));
+  } else {
+    lines.emplace_back("renderer", "spring-wall demo (no gearbox)");
+  }
+  const bool renders_gearbox = profile != nullptr;
+  lines.emplace_back("selection_method",
+                     axis_method_spec(options, options.selection_stability, renders_gearbox));
+  lines.emplace_back("engagement_method",
+                     axis_method_spec(options, options.engagement_stability, renders_gearbox));
+  lines.emplace_back("estimator", options.estimator);
+  lines.emplace_back("ripple_compensation", options.ripple_compensation);
+  lines.emplace_back("rate_hz", fmt::format("{:g}", rate_hz));
+  lines.emplace_back("clock", options.realtime ? "wall clock (real time)" : "simulated");
+  lines.emplace_back("grip", options.grip);
+  lines.emplace_back("seed", std::to_string(options.seed));
+  std::string steps;
+  for (const std::string& step : maneuver) {
+    steps += (steps.empty() ? "" : "; ") + step;
+  }
+  lines.emplace_back("maneuver", steps);
+  return lines;
+}
+
 SimulationResult run_simulation(const SimulationOptions& options, const std::atomic<bool>* stop) {
   const sim::LeverModel model = io::load_device_preset(
       options.device.empty() ? std::string(io::kDefaultDevicePreset) : options.device);
@@ -626,7 +698,9 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
 
   std::unique_ptr<io::CsvTelemetryLogger> logger;
   if (!options.log_path.empty()) {
-    logger = std::make_unique<io::CsvTelemetryLogger>(options.log_path, rig.telemetry());
+    logger = std::make_unique<io::CsvTelemetryLogger>(
+        options.log_path, rig.telemetry(),
+        log_provenance(options, model, rate_hz, profile ? &*profile : nullptr, result.maneuver));
   }
 
   const auto path_stride =

@@ -20,6 +20,7 @@
 #include "gearshift/device/fault_injector.hpp"
 #include "gearshift/estimation/velocity_estimator.hpp"
 #include "gearshift/gearbox/gearbox_profile.hpp"
+#include "gearshift/io/csv_logger.hpp"
 #include "gearshift/realtime/realtime_thread.hpp"
 #include "gearshift/render/gearbox_renderer.hpp"
 #include "gearshift/render/spring_wall_renderer.hpp"
@@ -67,9 +68,14 @@ struct SimulationOptions {
   // device, once per device and process), "model" (the plant's own map, the
   // ideal), or "auto" (identify when a gearbox is rendered, off otherwise).
   std::string ripple_compensation{"auto"};
-  // The operator waits for a lagging knob (sim::Pacing); the session then
-  // runs until the plan is done plus the settle time, at most
-  // kMaxPacedStretch times the plan's length.
+  // The operator waits for a lagging knob (sim::Pacing), as a driver does,
+  // and anticipates the force at the knob rather than at its plan; the
+  // session then runs until the plan is done plus the settle time, at most
+  // kMaxPacedStretch times the plan's length. Off here: the plan runs on its
+  // own clock, so that an experiment times its pushes and compares a
+  // rendering along a known path. `gearshift simulate` turns it on by
+  // default: unpaced, a plan that ran on while the synchronizer held the
+  // knob left gears unreached (C635 with the relaxed grip reached 1 2 5 6 R).
   bool wait_for_knob{false};
   // Peak speed of the planner's moves and shifts (sim::PlannerSettings);
   // default 0.5 m/s.
@@ -79,6 +85,9 @@ struct SimulationOptions {
   // No fresh reading for longer than this latches device_timeout
   // (control::WatchdogConfig).
   double communication_timeout_s{control::WatchdogConfig{}.communication_timeout_s};
+  // The command that asked for the session, for the log's provenance lines
+  // (the CLI gives its own); empty = not written.
+  std::string command_line;
 };
 
 // The compensator `mode` ("off", "identify", "model") gives for this device
@@ -154,10 +163,22 @@ void check_gearbox_fits_device(const gearbox::GearboxProfile& profile,
 double knob_force_budget_n(const device::DeviceCapabilities& caps);
 // The largest |force| of any of the profile's curves (its knots).
 double profile_peak_force_n(const gearbox::GearboxProfile& profile);
-// A one-line warning when the device's force budget at the knob is below
-// the profile's peak force (the profile is rendered clipped, and a hand can
-// push through its walls at the limit), else empty. `gearbox check --device`
-// prints it; the profile is still accepted.
+// A part of the profile whose largest force (over its curves' knots) the
+// device cannot give at the knob: rendered clipped, so the synchronizer,
+// the detents or the inhibitor it holds feel weaker than the profile says,
+// and a hand can push through at the limit.
+struct ForceShortfall {
+  std::string part;    // "gear 1", "crossgate", "reverse inhibitor"
+  std::string where;   // which curve: "push", "pull", "across the gate"
+  double peak_n{0.0};  // the part's largest |force|
+};
+// Every part of the profile above knob_force_budget_n, in the profile's order
+// (gears, then the crossgate and the reverse inhibitor); empty when it fits.
+std::vector<ForceShortfall> force_shortfalls(const gearbox::GearboxProfile& profile,
+                                             const sim::LeverModel& model);
+// A one-line warning naming the parts of force_shortfalls, else empty.
+// `simulate` prints it and renders the profile clipped; `gearbox check
+// --device` fails on it.
 std::string force_budget_warning(const gearbox::GearboxProfile& profile,
                                  const sim::LeverModel& model);
 // Time the lever is left to settle after the maneuver when no duration is given.
@@ -368,6 +389,16 @@ inline constexpr double kPathSampleS = 0.005;
 // log is still complete up to that point.
 SimulationResult run_simulation(const SimulationOptions& options,
                                 const std::atomic<bool>* stop = nullptr);
+
+// The telemetry log's provenance lines (io::CsvTelemetryLogger writes them
+// as "# key: value" before the header; docs/telemetry.md): gearshift's
+// version, the command line, the device, the gearbox (as given, a file as an
+// absolute path, with its name and io::gearbox_profile_fingerprint), the
+// stability method of each axis, the estimator, the ripple compensation, the
+// rate, the grip, the seed and the maneuver.
+io::LogMetadata log_provenance(const SimulationOptions& options, const sim::LeverModel& model,
+                               double rate_hz, const gearbox::GearboxProfile* profile,
+                               const std::vector<std::string>& maneuver);
 
 nlohmann::json to_json(const SimulationResult& result);
 nlohmann::json to_json(const SessionChecks& checks);

@@ -34,7 +34,8 @@ struct WallExperimentOptions {
   double hold_s{2.0};  // the first half still, the second dithered
   // Press/release speed scale: the release of the push ramps over this time.
   double force_ramp_s{0.3};
-  std::string log_path;  // CSV telemetry, empty = none
+  std::string log_path;      // CSV telemetry, empty = none
+  std::string command_line;  // for the log's provenance lines (log_provenance)
   // If not empty, replaces the press/hold/release step with these maneuver
   // steps (sim/maneuver.hpp), run after the knob has reached the surface;
   // `stable` is then judged on nothing and reported false.
