@@ -29,7 +29,7 @@ namespace {
 // Plausible ranges of the options the session's experiments do not check
 // themselves. The stiffness and damping of a wall as the wall experiment
 // bounds them (session/stability_experiments.cpp): 1e7 N/m is 50 times the
-// stiffest gearbox wall (200 N/mm, DOMAIN.md 3); the check's B may be
+// stiffest gearbox wall (200 N/mm, assumption); the check's B may be
 // negative (Colgate's |B|).
 constexpr ValueRange kCheckStiffness{.min = 0.0, .max = 1e7, .unit = "N/m"};
 constexpr ValueRange kCheckDamping{.min = -1e4, .max = 1e4, .unit = "N s/m"};
@@ -332,7 +332,7 @@ void add_zwidth(CLI::App* parent, Action& action) {
           criterion == stability::ZWidthCriterion::Stability ? args->band : 0.98;
       const stability::MethodSpec spec = stability::parse_method_spec(args->method, "--method");
       // Observer-based methods learn a sample's work only after it is done:
-      // judge them passive up to one sample's work (issue 4, item 2).
+      // judge them passive up to one sample's work (docs/stability.md).
       config.work_allowance_samples = spec.kind == stability::MethodKind::None ||
                                               spec.kind == stability::MethodKind::Fixed ||
                                               spec.kind == stability::MethodKind::Adaptive

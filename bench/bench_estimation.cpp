@@ -1,5 +1,5 @@
-// Cost of one velocity-estimator update() (issue 4, acceptance item 8), in ns,
-// for each spec the command line offers at the sizes the thesis used (n = 25).
+// Cost of one velocity-estimator update(), in ns, for each spec the command
+// line offers, at the sizes the thesis used (n = 25, thesis 4.2.2.5).
 //  - Swing: a quantized 1.5 Hz, 0.3 rad swing at 1 kHz (typical motion; the
 //    FOAW window adapts between a few samples and n_max).
 //  - Ramp: constant velocity, where the band test passes for every window up

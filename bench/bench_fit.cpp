@@ -1,8 +1,8 @@
-// Cost of the free-knot fit (issue 5, acceptance item 2: 2000 noisy points,
+// Cost of the free-knot fit (the target of docs/fitting.md: 2000 noisy points,
 // every segment count 1..12, polish on, under 100 ms on one core).
 //  - Profile: a five-knot engagement-like force profile (detent, drop,
 //    synchronizer rise, fall) with 1.5 N Gaussian noise, the recorder's
-//    force noise (issue 5 contract).
+//    force noise (docs/recorder.md).
 //  - PureNoise: the same noise on a flat line, where many knot sets are
 //    nearly as good and the programme's pruning has the least grip (the
 //    slowest case we know of).
@@ -20,7 +20,7 @@
 namespace {
 
 constexpr std::size_t kPoints = 2000;
-constexpr double kForceNoiseN = 1.5;  // issue 5 contract: recorder force noise
+constexpr double kForceNoiseN = 1.5;  // the recorder's force noise (docs/recorder.md)
 
 enum class Shape { Profile, PureNoise };
 

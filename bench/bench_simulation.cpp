@@ -7,7 +7,7 @@
 //  - PlantAdvance: the physics of one control period alone.
 //  - ClosedLoopGearbox / ControlTickGearbox: the same with the C635 gearbox
 //    rendered (state machines, force structure, walls); the tick's median and
-//    p99.9 in ns go into the README (issue 3, acceptance item 6).
+//    p99.9 in ns go into the README.
 #include <algorithm>
 #include <chrono>
 #include <cstddef>

@@ -1,4 +1,4 @@
-// Tick cost of each stability method (issue 4, acceptance item 8):
+// Tick cost of each stability method:
 //  - StabilityMethod/<name>: AxisMethod::apply alone on a press-release
 //    path through a stiff wall (ideal position source), ns per sample.
 //  - ControlTickWall/<name>: the whole control tick with the wall rig of

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Control-loop timing of `gearshift serve` alone, then with the dashboard open
-# in headless Chromium polling it at the page's own rate (issue 7, item 4).
+# in headless Chromium polling it at the page's own rate (docs/dashboard.md).
 # Each run: DURATION seconds at SCHED_FIFO PRIORITY (when the process may),
 # the cycle timing from `serve --summary-json`; REPEAT pairs of runs, in
 # turn, and the median of each figure over the pairs (a VM's tails vary from

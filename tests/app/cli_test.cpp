@@ -261,7 +261,7 @@ TEST(Cli, SimulateWithAGearboxReportsGearsAndViolations) {
   EXPECT_NE(r.out.find("\"selection\": \"tdpa\""), std::string::npos) << r.out;
 }
 
-// Acceptance item 3 of the gearbox issue, for the grip that brings enough
+// Every gear of every shipped gearbox in closed loop, for the grip that brings enough
 // physical damping for the 60 N/mm walls under plain coupling (the lighter
 // grips need the stability methods).
 TEST(Cli, CoContractedGripShiftsThroughEveryGearOfEveryShippedGearboxWithoutViolations) {
@@ -536,7 +536,7 @@ TEST(Cli, StabilityIdentifyPrintsTheAdaptiveMethodForEveryGear) {
 }
 
 // ---------------------------------------------------------------------------
-// From recordings to profiles (issue 5): record, fit, validate.
+// From recordings to profiles: record, fit, validate.
 
 TEST(Cli, RecordWritesASyntheticRecordingWithItsTruth) {
   const fs::path rec = scratch_dir() / "rec.csv";

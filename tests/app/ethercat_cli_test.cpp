@@ -256,7 +256,7 @@ TEST_F(EthercatCycle, BringsTwoSlavesFromInitToOpInUnderTwoSecondsReportingEvery
   json& bring_up = report["bring_up"];
   EXPECT_EQ(bring_up.value("reached", ""), "OP");
   EXPECT_GT(bring_up.value("duration_ms", 0.0), 0.0);
-  EXPECT_LT(bring_up.value("duration_ms", 1e9), 2000.0);  // INIT to OP (acceptance 2)
+  EXPECT_LT(bring_up.value("duration_ms", 1e9), 2000.0);  // INIT to OP within 2 s
 
   json& steps = bring_up["steps"];
   const int to_preop = step_index(steps, "INIT -> PREOP");

@@ -134,7 +134,7 @@ class RigOverVeth : public ::testing::Test {
   testing_support::ScratchDirectory scratch_{"gearshift_rig_session"};
 };
 
-// ---- acceptance 1: the sequence through every gear on the bus ----
+// ---- the sequence through every gear on the bus ----
 
 using RigSession = RigOverVeth;
 
@@ -235,7 +235,7 @@ TEST_F(RigSession, SigintPutsZeroTorqueFirstThenDisablesTheDrivesAndTakesTheBusT
   EXPECT_NE(rig.find("engagement drive: PREOP, switch_on_disabled"), std::string::npos) << rig;
 }
 
-// ---- acceptance 3: faults the rig injects ----
+// ---- faults the rig injects ----
 
 using RigFaults = RigOverVeth;
 

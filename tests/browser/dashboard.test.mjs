@@ -1,5 +1,5 @@
 // The live dashboard in headless Chromium against a real `gearshift serve`
-// on loopback (issue 7, acceptance 1 and 2; docs/dashboard.md).
+// on loopback (docs/dashboard.md).
 //
 // The tests share one server and run in order: each starts from the state
 // the previous one left (c635 in neutral -> 3 engaged -> c514 with R engaged

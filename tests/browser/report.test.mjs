@@ -1,5 +1,5 @@
 // The report of the demo session opened from disk in headless Chromium with
-// every network request refused (issue 7, acceptance 3; docs/report.md):
+// every network request refused (docs/report.md):
 // nothing is fetched, every figure renders, each kind of figure and the
 // tables are there, and the PNGs in the directory exist and are not empty.
 // A full-page screenshot goes to $GEARSHIFT_ARTIFACTS/report.png.

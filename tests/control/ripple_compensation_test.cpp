@@ -2,7 +2,7 @@
 // control/ripple_compensation.hpp against sums written out here, identity
 // for an empty map, the guarded denominator, the speed fade-out, the
 // lookahead, the rotor-angle bookkeeping and input validation. The
-// identification on the simulated plant (acceptance T7) is in
+// identification on the simulated plant is in
 // tests/session/ripple_identification_test.cpp.
 #include "gearshift/control/ripple_compensation.hpp"
 

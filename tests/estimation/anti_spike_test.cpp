@@ -1,6 +1,6 @@
-// Anti-spike stage and decorator (estimation/anti_spike.hpp) against issue 4,
-// acceptance item 5 ("a one-sample glitch of many counts never produces a
-// velocity above the physical maximum") and reference/passivity.md 8, T5 (e).
+// Anti-spike stage and decorator (estimation/anti_spike.hpp): a one-sample
+// glitch of many counts never produces a velocity above the physical maximum,
+// and the counter's wrap-around never produces a spike (docs/stability.md).
 #include "gearshift/estimation/anti_spike.hpp"
 
 #include <algorithm>

@@ -1,5 +1,5 @@
-// Estimator specs and the factory (estimation/estimator_factory.hpp), issue 4
-// acceptance item 5: every documented spec parses; bad specs give an
+// Estimator specs and the factory (estimation/estimator_factory.hpp): every
+// documented spec parses; bad specs give an
 // InputError naming the spec and what was expected.
 #include "gearshift/estimation/estimator_factory.hpp"
 

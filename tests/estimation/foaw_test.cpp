@@ -1,5 +1,4 @@
-// FOAW (estimation/foaw.hpp) against issue 4, acceptance item 5, and
-// reference/passivity.md 8, T5 (b)-(d): on quantized signals FOAW beats both
+// FOAW (estimation/foaw.hpp; docs/stability.md): on quantized signals FOAW beats both
 // backward difference and a 20-sample moving average; its window follows
 // sqrt(8 d / |a|) / T; it settles quickly after a velocity step.
 #include "gearshift/estimation/foaw.hpp"
@@ -24,7 +23,7 @@ namespace {
 // Its own namespace: in a unity build this file shares a translation unit.
 namespace foaw_test {
 
-// Assumption: a test encoder with 1e-4 rad per count (the brief's Delta).
+// Assumption: a test encoder with 1e-4 rad per count (Delta).
 constexpr double kCount = 1e-4;
 constexpr std::size_t kMaxWindow = 25;      // the thesis used n in [20, 25]
 constexpr std::size_t kAverageLength = 20;  // the moving average FOAW must beat
@@ -228,7 +227,7 @@ INSTANTIATE_TEST_SUITE_P(QuantizedSignals, FoawAccuracy, testing::ValuesIn(kCase
 
 class FoawWindow : public testing::TestWithParam<Case> {};
 
-// reference/passivity.md 5.1: a parabola sags |a| (nT)^2 / 8 below its chord,
+// A parabola sags |a| (nT)^2 / 8 below its chord,
 // so the band d is left when nT ~ sqrt(8 d / |a|). n_max is the full capacity so
 // the window is never capped; accelerations span predicted windows of 5..60.
 TEST_P(FoawWindow, FollowsTheCurvatureRuleAtConstantAcceleration) {
@@ -318,8 +317,7 @@ TEST(FoawNoiseBound, HalfCountBandCollapsesTheEndFitWindowWithRounding) {
 // quantization error Delta / (r T) of a difference falls below 10 % of the step
 // (one interval when |dv| T >= 10 Delta), or n_min if that is larger, plus the
 // straddling sample and one sample for the band test to see the kink:
-// max(n_min, r) + 2; for a step one sample resolves, n_min + 2
-// (reference/passivity.md 8, T5 d).
+// max(n_min, r) + 2; for a step one sample resolves, n_min + 2.
 class FoawStep : public testing::TestWithParam<Case> {};
 
 TEST_P(FoawStep, ErrorBelowTenPercentWithinBoundedSamplesAfterAVelocityStep) {
@@ -383,7 +381,7 @@ TEST(Foaw, EndFitSlopeIsTheChordOfTheFullWindow) {
   }
 }
 
-// Paper (reference/passivity.md 5.1): b_n = [n sum y_{k-i} - 2 sum i y_{k-i}] /
+// Paper (Janabi-Sharifi et al. 2000): b_n = [n sum y_{k-i} - 2 sum i y_{k-i}] /
 // (T n(n+1)(n+2)/6), i = 0..n.
 void expect_papers_least_squares_slope(FoawFit fit);
 

@@ -1,4 +1,4 @@
-// Issue 5, acceptance item 5: recordings that are valid files but make no
+// Robustness (docs/extraction.md): recordings that are valid files but make no
 // sense as gearshift maneuvers (cut, truncated, stuck sensors, spikes,
 // scaled, mirrored, gears missing) never crash extraction: each either
 // gives a profile the loader accepts, or an InputError with a one-line

@@ -26,7 +26,7 @@ using testing::make_synthetic_recording;
 using testing::SyntheticOptions;
 using testing::SyntheticRecording;
 
-// Acceptance bounds of issue 5, item 3.
+// Accuracy bounds of extraction (docs/extraction.md).
 constexpr double kGateToleranceM = 0.0005;
 constexpr double kEngagedToleranceM = 0.001;
 constexpr double kSyncRelativeTolerance = 0.03;

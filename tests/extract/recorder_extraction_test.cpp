@@ -1,4 +1,4 @@
-// Issue 5, acceptance item 3 on the physics recorder (session/recorder.hpp):
+// Extraction accuracy (docs/extraction.md) on the physics recorder (session/recorder.hpp):
 // extraction recovers the known model's gates, engaged positions and
 // synchronization from noisy recordings of every gear of C635 and C514.
 #include <algorithm>
@@ -29,7 +29,7 @@ namespace {
 // Its own namespace: in a unity build this file shares a translation unit.
 namespace recorder_extraction_test {
 
-// Acceptance bounds of issue 5, item 3.
+// Accuracy bounds of extraction (docs/extraction.md).
 constexpr double kGateToleranceM = 0.0005;
 constexpr double kEngagedToleranceM = 0.001;
 constexpr double kSyncRelativeTolerance = 0.03;

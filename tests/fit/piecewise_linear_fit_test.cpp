@@ -21,7 +21,7 @@ namespace {
 // Its own namespace: in a unity build this file shares a translation unit.
 namespace piecewise_linear_fit_test {
 
-// Acceptance item 1 of issue 5: the programme's SSE equals the brute force's.
+// Exactness (docs/fitting.md): the programme's SSE equals the brute force's.
 constexpr double kExactRelative = 1e-9;
 
 struct Data {

@@ -1,4 +1,4 @@
-// Table-driven tests of the gearbox state machines (issue 3, acceptance 1):
+// Table-driven tests of the gearbox state machines (docs/gearbox-rendering.md):
 // every transition of the selection and engagement machines, the
 // selected-plane hysteresis and the illegal moves. Each row walks the knob
 // along a path and states the expected state before the last position (the

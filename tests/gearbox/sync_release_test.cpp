@@ -63,7 +63,7 @@ double time_to_release(double s_m) {
 }
 
 TEST(SyncRelease, RingIndexesWhenThePushHasGivenTheImpulseSoAHarderPushReleasesSooner) {
-  // On the line at 40 N and at 70 N: t = J / F (DOMAIN.md 3).
+  // On the line at 40 N and at 70 N: t = J / F (docs/gearbox-rendering.md).
   const double soft_s = time_to_release(0.016 + 20.0 / 1.0e5);
   const double hard_s = time_to_release(0.016 + 50.0 / 1.0e5);
   EXPECT_NEAR(soft_s, kImpulseNs / 40.0, 1.5 * kDt);

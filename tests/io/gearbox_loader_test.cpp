@@ -33,12 +33,12 @@ using gearbox::Curve;
 using gearbox::GearboxProfile;
 using gearbox::GearProfile;
 
-// The workspace of the shipped devices at the knob (brief for this round:
+// The workspace of the shipped devices at the knob (assumption:
 // +-58 mm engagement, +-55 mm selection).
 constexpr double kDeviceSelectionM = 0.055;
 constexpr double kDeviceEngagementM = 0.058;
-// DOMAIN.md 3: synchronization plateau 25-150 N; the shipped profiles keep
-// <= 120 N so the 170 N device keeps margin (assumption of this round).
+// Synchronization plateau 25-150 N (typical, assumption); the shipped profiles
+// keep <= 120 N so the 170 N device keeps margin (assumption).
 constexpr double kMinSyncPeakN = 25.0;
 constexpr double kMaxSyncPeakN = 150.0;
 constexpr double kMaxShippedForceN = 120.0;
@@ -629,7 +629,7 @@ TEST(GearboxLoader, UnknownEmbeddedNameListsTheValidOnes) {
                   "no such file");
 }
 
-// ---- Fuzz (issue 3, acceptance 5): mutated copies of the shipped files ----
+// ---- Fuzz: mutated copies of the shipped files ----
 
 std::vector<std::string> split_lines(const std::string& text) {
   std::vector<std::string> lines;

@@ -78,8 +78,8 @@ TEST(GearboxModelLoader, ShippedModelsMatchTheirGearboxPatterns) {
 }
 
 TEST(GearboxModelLoader, ShippedSyncImpulsesFollowThePerGearScaling) {
-  // DOMAIN.md 3: 1st x1.3-1.6, 2nd x1.1-1.5, 3rd-4th x0.8-1.0, 5th-6th
-  // x0.5-0.8 of a base; impulses 3-15 N*s (reference/gearshift.md 2.3).
+  // Assumed multipliers (docs/gearbox-format.md): 1st x1.3-1.6, 2nd x1.1-1.5,
+  // 3rd-4th x0.8-1.0, 5th-6th x0.5-0.8 of a base; impulses 3-15 N*s (assumption).
   for (const std::string name : {"c635", "c514"}) {
     const physics::GearboxModelParams model = load_gearbox_model(name);
     const auto impulse = [&](const std::string& gear) {

@@ -17,7 +17,7 @@ constexpr double kDt = 5e-5;  // 20 kHz, as the recorder integrates
 constexpr double kHandMassKg = 0.8;
 
 // A C635-like box built in code (the defaults of the parameter structs are
-// the DOMAIN.md 3 nominal values): R | 1-2 | 3-4 | 5-6 at 20 mm pitch, R
+// typical nominal values, assumptions): R | 1-2 | 3-4 | 5-6 at 20 mm pitch, R
 // forward only, an inhibitor before R.
 GearboxModelParams test_box() {
   GearboxModelParams p;

@@ -1,5 +1,5 @@
-// Fuzzed request bodies against the dashboard's write paths (issue 7,
-// acceptance 2): random bytes, random JSON and mutations of valid bodies
+// Fuzzed request bodies against the dashboard's write paths (docs/dashboard.md):
+// random bytes, random JSON and mutations of valid bodies
 // (byte flips, truncation, insertion, deep nesting, values of random types),
 // all with the right token. Every answer must be 200, 400 or 409, the server
 // must keep answering, and a body that reached the session must have been a

@@ -1,4 +1,4 @@
-# Acceptance tests of gearbox rendering in closed loop (issue 3, items 2-4):
+# Acceptance tests of gearbox rendering in closed loop:
 # the simulation session with a gearbox, the simulated operator and the
 # simulated lever, judged from the session result and the CSV log.
 gearshift_test(gearshift_session_tests

@@ -1,4 +1,4 @@
-// Issue 6, acceptance item 1: one fault injection per cause on the simulated
+// One fault injection per cause (docs/safety.md) on the simulated
 // device, in closed loop with the simulated operator. In each: the command
 // written in the cycle that detects the fault is zero torque, no later cycle
 // writes anything else, the named cause is reported, and the fault dump
@@ -81,7 +81,7 @@ class FaultInjection : public ::testing::Test {
   }
 
   // Runs until the loop latches a fault (at most `within` cycles) and checks
-  // everything the acceptance item asks for.
+  // everything listed at the top of this file.
   // `between_cycles`: the fault is tripped between two cycles (a stop
   // request): the dump's last row is then the zero torque the trip wrote,
   // numbered after the last cycle that ran (which commanded force).

@@ -1,4 +1,4 @@
-// Acceptance of gearbox rendering in closed loop (issue 3, items 2, 3, 4):
+// Acceptance of gearbox rendering in closed loop:
 // the simulated operator drives the simulated thesis-akd lever rendering a
 // shipped gearbox through the simulation session, and the tests judge what a
 // bench with a knob load cell would see: which gears became engaged, the
@@ -51,7 +51,7 @@ constexpr const char* kDevice = "thesis-akd";
 // The stiffest hand (docs/maneuvers.md): K = 3 N/mm, B = 30 N s/m.
 constexpr const char* kStiffGrip = "co-contracted";
 
-// Acceptance items 2 and 4: RMS over bins <= 2 % of the profile's peak force.
+// Rendering fidelity: RMS over bins <= 2 % of the profile's peak force (assumption).
 constexpr double kRmsBoundFraction = 0.02;
 constexpr double kBinWidthM = 0.0005;
 

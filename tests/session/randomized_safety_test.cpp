@@ -1,4 +1,4 @@
-// Issue 6, acceptance item 2: thousands of randomized runs in closed loop
+// Thousands of randomized runs in closed loop
 // (random gearbox, grip and seed; random faults, resets and renderer swaps at
 // random times, with random blend times). In every cycle of every run:
 //   - no joint torque written exceeds the drive's limit;

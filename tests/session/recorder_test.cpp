@@ -92,7 +92,7 @@ TEST(Recorder, TruthSyncPeakAndPlateauShowInTheRecordedData) {
     ASSERT_TRUE(event.synchronized);
     EXPECT_TRUE(event.dynamic);
     const GearTruth& gear = gear_truth(result.truth, event.gear);
-    // Full synchronization: 0.05-0.5 s (DOMAIN.md 3).
+    // Full synchronization: 0.05-0.5 s (typical range, assumption).
     EXPECT_GT(event.sync_end_s - event.sync_start_s, 0.05);
     EXPECT_LT(event.sync_end_s - event.sync_start_s, 0.5);
     // The noisy force along s peaks near the truth inside the interval, and

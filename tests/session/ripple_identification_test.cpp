@@ -1,8 +1,9 @@
-// Acceptance T7 (reference/passivity.md 8; DOMAIN.md 7): identify the torque
+// Ripple identification (thesis 4.2.2.4; docs/ripple-compensation.md): identify the torque
 // ripple and cogging map on the simulated plant with known harmonics, by
 // forward/reverse constant-velocity sweeps; pass if the residual periodic
 // torque with compensation is <= 20 % of the uncompensated one (target
-// <= 10 %) and the map error is <= 10 % RMS of the harmonic amplitude.
+// <= 10 %) and the map error is <= 10 % RMS of the harmonic amplitude
+// (the bounds are assumptions).
 //
 // The plants: the thesis-akd preset (loaded through io/device_preset) and a
 // test model with other orders, another ratio and an encoder register that
@@ -28,9 +29,9 @@
 namespace gearshift::session {
 namespace {
 
-constexpr double kMapErrorBound = 0.10;   // passivity.md 8, T7
-constexpr double kResidualBound = 0.20;   // passivity.md 8, T7 (pass)
-constexpr double kResidualTarget = 0.10;  // passivity.md 8, T7 (target, reported)
+constexpr double kMapErrorBound = 0.10;   // assumption
+constexpr double kResidualBound = 0.20;   // assumption (pass)
+constexpr double kResidualTarget = 0.10;  // assumption (target, reported)
 constexpr std::uint64_t kSeed = 20240611;
 
 // Joint torque the simulated motor delivers for a joint torque command, from

@@ -1,4 +1,4 @@
-// Issue 4 acceptance in closed loop: the simulated operator presses into a
+// Stability methods in closed loop (docs/stability.md): the simulated operator presses into a
 // virtual wall on the simulated thesis-akd lever (1 cycle of command delay,
 // friction, cogging, encoder noise), with each stability method. The wall
 // stiffness is a multiple of Colgate's passive limit 2 b / T of the device
@@ -101,12 +101,12 @@ TEST_P(PassivityController, HoldsFiveTimesColgateStillWithoutGeneratingEnergy) {
                         << " counts back and forth, limit " << r.stability_threshold_counts;
   EXPECT_LE(r.energy_generated_j, r.one_sample_work_j);
   if (c.method == "mmbpa") {
-    // Issue 4 item 3: release deficit <= 25 % at 1 kHz, <= 10 % at 4 kHz;
+    // Release deficit <= 25 % at 1 kHz, <= 10 % at 4 kHz (assumed targets);
     // the press branch is the VE's own.
     EXPECT_LE(r.release_force_deficit, c.rate_hz < 2000.0 ? 0.25 : 0.10);
     EXPECT_LE(r.press_force_change, 1e-9);
   } else {
-    // Issue 4 item 4: no chattering above 10 % of the peak force per sample.
+    // No chattering above 10 % of the peak force per sample (assumption).
     EXPECT_LE(r.max_force_step_ratio, 0.10);
   }
 }
@@ -135,7 +135,7 @@ TEST(WallContact, ModifiedMbpaStableStiffnessWithAFingertipIsAtLeastThreeTimesTh
       << mmbpa.max_stable_stiffness_n_per_m << " N/m";
 }
 
-// Issue 4 item 6: random press / partial release / re-press sequences at
+// Random press / partial release / re-press sequences at
 // 0.1 to 20 counts per sample with random grips and walls.
 class RandomContacts : public testing::TestWithParam<std::string> {};
 

@@ -84,8 +84,8 @@ TEST(GripPresets, StiffnessDampingAndMassGrowWithGripTension) {
 }
 
 TEST(GripPresets, StayInsideTheDomainRanges) {
-  // DOMAIN.md 10: stiffness ~100 N/m to a few thousand N/m, hand force up to
-  // ~150 N; reference/passivity.md 4.1 sweep set: 0.05-1.5 kg, 1-40 N s/m.
+  // Stiffness ~100 N/m to a few thousand N/m, hand force up to ~150 N; a sweep
+  // set of 0.05-1.5 kg, 1-40 N s/m (assumptions; sim/hand.cpp).
   for (const GripPreset& preset : grip_presets()) {
     EXPECT_GE(preset.stiffness_n_per_m, 50.0) << preset.name;
     EXPECT_LE(preset.stiffness_n_per_m, 4000.0) << preset.name;

@@ -7,7 +7,7 @@
 //   - amplifier: 9 A peak / 3 A continuous, 2 kHz closed current loop
 //     (assumption: typical of a digital servo drive); torque reference
 //     resolution of one per mille of rated torque, as CiA 402 object 0x6071
-//     gives it (DOMAIN.md 9);
+//     gives it;
 //   - encoder: 2^20 counts per motor revolution;
 //   - lever 0.20 m + knob 0.03 m, 0.35 kg with its centre of mass 8 cm above
 //     the pivot (assumption).

@@ -202,7 +202,7 @@ TEST(Tdpa, PlainCouplingOfTheSameWallGeneratesEnergy) {
 }
 
 TEST(Tdpa, ActiveEnvironmentIsHeldPassiveUpToTheWorkOfTheLatency) {
-  // A wall with negative damping is active by itself (reference T3c).
+  // A wall with negative damping is active by itself.
   Tdpa tdpa(TdpaParams{});
   const Trace trace =
       run_path(tdpa, press_release(4e-3, 200), 2.0 * kColgate, -0.5 * kDeviceDamping * 20.0, 1);
@@ -231,7 +231,7 @@ TEST(Tdpa, ControllerForceStepsAreBoundedBySlew) {
 
 TEST(Mbpa, PointwiseReleaseNeverExceedsThePressMemoryOfItsCell) {
   // Slow enough to cross at most one memory cell per sample: the original
-  // MBPA's regime (reference T4b).
+  // MBPA's regime.
   MbpaParams params;
   params.modified = false;
   params.cell_width_m = 1e-5;
@@ -269,7 +269,7 @@ TEST(Mbpa, PointwiseReleaseNeverExceedsThePressMemoryOfItsCell) {
 
 TEST(Mbpa, ModifiedFormStaysPassiveWhenManyCellsAreCrossedPerSample) {
   // Random press / partial release / re-press paths at 0.1 to 20 cells per
-  // sample, with one sample of command delay (reference T4a).
+  // sample, with one sample of command delay.
   MbpaParams params;
   params.modified = true;
   params.delay_cycles = 1;

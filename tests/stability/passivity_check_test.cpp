@@ -1,4 +1,4 @@
-// Analytic passivity limits (reference/passivity.md 3.1-3.2) on hand-computed
+// Analytic passivity limits (stability/passivity_check.hpp) on hand-computed
 // cases. All expected values below are worked out by hand in the comments.
 #include "gearshift/stability/passivity_check.hpp"
 
@@ -178,8 +178,9 @@ TEST(SmoothExcitationLimit, EqualsGilLineWhileDcBinds) {
 }
 
 TEST(SmoothExcitationLimit, FallsBelowGilLineAtPointFourB) {
-  // reference/passivity.md 3.3 table (independent Python, b = 0.05, T = 1 ms):
-  // smooth-sinusoid K_max = 122.8 at B = 0.02 (Gil's line would be 140).
+  // The closed form of port_energy_test.cpp (also an independent Python run,
+  // b = 0.05, T = 1 ms): smooth-sinusoid K_max = 122.8 at B = 0.02 (Gil's line
+  // would be 140).
   EXPECT_NEAR(smooth_excitation_stiffness_limit(0.05, 1000.0, 0.02, 0.98), 122.8, 0.05);
   // ... and 119.4 at B = 0.01.
   EXPECT_NEAR(smooth_excitation_stiffness_limit(0.05, 1000.0, 0.01, 0.98), 119.4, 0.05);

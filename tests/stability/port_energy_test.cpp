@@ -1,8 +1,7 @@
-// Port-energy test and Z-width harness (reference/passivity.md 3.3, 3.5, 8
-// T1/T2/T6; issue 4 acceptance item 1). Expected values come from the
-// closed-form frequency-domain analysis written out in this file (it does not
-// call the harness), from the analytic lines of the literature, or from the
-// independent Python results quoted in passivity.md.
+// Port-energy test and Z-width harness (docs/stability.md). Expected values
+// come from the closed-form frequency-domain analysis written out in this file
+// (it does not call the harness), from the analytic lines of the literature,
+// or from an independent Python implementation run during development.
 #include "gearshift/stability/port_energy.hpp"
 
 #include <cmath>
@@ -28,7 +27,7 @@ namespace port_energy_test {
 constexpr double kPi = 3.14159265358979323846;
 // thesis-akd knob-equivalent damping: 0.02 N m s/rad over (0.23 m)^2 = 0.378 N s/m.
 constexpr double kKnobDamping = 0.02 / (0.23 * 0.23);
-// The device of reference/passivity.md 3.3 (whose table we can compare to).
+// The device of that independent Python run (whose table we can compare to).
 constexpr double kNotesDamping = 0.05;
 constexpr double kRateHz = 1000.0;
 // Bisection tolerance in the tests: 50x finer than the 5 % acceptance band.
@@ -83,7 +82,7 @@ double max_k(const PortEnergyHarness& harness, ZWidthCriterion criterion, double
   return limit.stiffness_n_per_m;
 }
 
-// --- Acceptance item 1 (issue 4) -------------------------------------------
+// --- Colgate reproduction --------------------------------------------------
 
 TEST(ColgateReproduction, PiecewiseLinearPassiveStiffnessIsWithinFivePercentOfColgateLine) {
   for (const double b : {kKnobDamping, kNotesDamping}) {
@@ -114,13 +113,13 @@ TEST(ColgateReproduction, SmoothExcitationStableStiffnessIsWithinFivePercentOfGi
   }
 }
 
-// Acceptance item 1 asks for 2 (b + B)/T within 5 % at B = 0.4 b too. Up to
+// 2 (b + B)/T within 5 % at B = 0.4 b, as for 0 and 0.2 b above: up to
 // 0.98 Nyquist that is out of reach for any correct smooth-sinusoid test: the
 // energy balance at theta = w T gives K <= [b theta^2/(1 - cos theta) + 2 B cos
 // theta]/T, which equals 2 (b + B)/T at DC but has its minimum near theta =
-// 1.75 rad for B = 0.4 b, 12 % lower (passivity.md 3.3's Python found 122.8,
+// 1.75 rad for B = 0.4 b, 12 % lower (the Python run found 122.8,
 // not 140, for b = 0.05: not a grid limit). The test pins the measured value
-// to that closed form and records the shortfall (issue 4 acceptance item 7).
+// to that closed form and records the shortfall.
 TEST(ColgateReproduction, SmoothExcitationAtPointFourBFollowsTheClosedFormBelowGilLine) {
   for (const double b : {kKnobDamping, kNotesDamping}) {
     const PortEnergyHarness harness(device(b), no_method());
@@ -134,7 +133,7 @@ TEST(ColgateReproduction, SmoothExcitationAtPointFourBFollowsTheClosedFormBelowG
     EXPECT_NEAR(measured / closed_form, 1.0, 0.01);
     EXPECT_LT(measured / line, 0.95);
   }
-  // The notes' own number, from an independent implementation.
+  // The Python run's own number, from an independent implementation.
   const PortEnergyHarness notes(device(kNotesDamping), no_method());
   EXPECT_NEAR(max_k(notes, ZWidthCriterion::Stability, 0.4 * kNotesDamping), 122.8, 0.02 * 122.8);
 }
@@ -161,7 +160,7 @@ TEST(ColgateReproduction, SmoothExcitationBelowATenthOfNyquistFollowsGilLineForA
   }
 }
 
-// passivity.md 8 T1 asks for +-2 % and also B < 0; DC binds there.
+// Within +-2 % for B < 0 too; DC binds there.
 TEST(ColgateReproduction, PiecewiseLinearIsWithinTwoPercentOfColgateForNegativeDampingToo) {
   const PortEnergyHarness harness(device(kKnobDamping), no_method());
   for (const double ratio : {-0.4, -0.2, 0.0, 0.2, 0.4}) {
@@ -363,7 +362,7 @@ TEST(PortEnergy, OneCycleOfDelayLowersThePassiveStiffness) {
   EXPECT_NEAR(k1 / (kKnobDamping / (1.5 / kRateHz)), 1.0, 0.02);
 }
 
-// --- Quantization and Coulomb friction (passivity.md 8 T2) ------------------
+// --- Quantization and Coulomb friction (Abbott & Okamura 2005) --------------
 
 TEST(PortEnergy, QuantizationDitherChangesSignAtTwiceFrictionOverResolution) {
   // b = 0, f_c = 0.1 N, Delta = 0.1 mm: a dither of half a count across the

@@ -1,4 +1,4 @@
-// Validation (issue 5, acceptance item 4): replaying a recording on a profile
+// Validation (docs/validation.md): replaying a recording on a profile
 // and comparing rendered with recorded force. Until the physics recorder and
 // extraction exist, the recording comes from the simulation session's rig: a
 // stiff test robot pushes and returns gears of the simulated thesis-akd lever
@@ -40,9 +40,9 @@ namespace replay_test {
 
 using gearbox::GearboxProfile;
 
-// Acceptance item 4 (DOMAIN.md 8: force differences under ~3.2 % go unnoticed).
+// Force differences under ~3.2 % go unnoticed (Giacomin & Mackenzie 2001).
 constexpr double kItem4BoundPercent = 3.2;
-// The recorder's sensor noise (issue 5 contract).
+// The recorder's sensor noise (docs/recorder.md).
 constexpr double kForceNoiseN = 1.5;
 constexpr double kPositionNoiseM = 0.00005;
 
@@ -58,7 +58,7 @@ std::string number(double value) {
 // its push on the steep pre-sync ramp while the knob nearly stops, as a knob
 // held by a blocker ring does, until it breaks through. Its damping
 // (400 N s/m) keeps the rendered pre-sync ramp (156 N/mm in c635) passive
-// at 1 kHz (b > K T / 2 = 78 N s/m, DOMAIN.md 5): with a human grip's 5-30
+// at 1 kHz (b > K T / 2 = 78 N s/m, Colgate & Schenkel): with a human grip's 5-30
 // N s/m the knob chatters on that ramp, and a limit cycle is no recording a
 // replay can reproduce sample by sample.
 sim::GripPreset recording_grip() {

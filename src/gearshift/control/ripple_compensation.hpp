@@ -1,5 +1,5 @@
 // Feed-forward compensation of a brushless motor's torque ripple and cogging
-// (reference/passivity.md 7, DOMAIN.md 7). Per axis, the torque the motor
+// (thesis 4.2.2.4; docs/ripple-compensation.md). Per axis, the torque the motor
 // actually delivers at the joint for a joint torque command u is modelled as
 //
 //   tau(phi) = u (1 + ripple(phi)) + cogging(phi)                         (1)
@@ -13,7 +13,7 @@
 //   u = (tau_desired - cogging(phi)) / (1 + ripple(phi))                  (2)
 //
 // with the denominator guarded and an optional fade-out with motor speed
-// (Beckhoff AX8000 harmonic compensation, passivity.md 7, step 5).
+// (as the Beckhoff AX8000 harmonic compensation fades out with speed).
 //
 // Which angle the maps are indexed by. The motor's ripple and cogging are
 // locked to the rotor, so the maps are indexed by the rotor angle
@@ -51,7 +51,7 @@ namespace gearshift::control {
 
 // Harmonics per series (cogging or ripple) and axis. A motor has a handful:
 // the cogging fundamental lcm(slots, poles) per turn and its multiples, the
-// electrical 6th/12th and a current-gain mismatch term (passivity.md 7).
+// electrical 6th/12th and a current-gain mismatch term (assumption).
 inline constexpr std::size_t kMaxRippleHarmonics = 16;
 
 // One term s sin(h phi) + c cos(h phi) of a rotor-angle-periodic series.
@@ -111,13 +111,13 @@ struct RippleCompensatorConfig {
   // Fade-out with motor-shaft speed |ratio * joint velocity|: full
   // compensation up to fade_start, none from fade_end, linear in between.
   // The defaults (infinite) never fade. Beckhoff AX8000 fades harmonic
-  // compensation the same way (objects 0x32CB/0x32D3, passivity.md 7).
+  // compensation the same way (Beckhoff AX8000 objects 0x32CB/0x32D3).
   double fade_start_motor_rad_s{std::numeric_limits<double>::infinity()};
   double fade_end_motor_rad_s{std::numeric_limits<double>::infinity()};
   // The map is looked up at the rotor angle predicted this far ahead (motor
   // speed * lookahead_s): the command written now acts about
-  // (command_delay_cycles + 1/2) periods later (passivity.md 7, step 4:
-  // look up by a predicted position). 0 = at the measured angle.
+  // (command_delay_cycles + 1/2) periods later, so the map is looked up at
+  // a predicted position. 0 = at the measured angle.
   double lookahead_s{0.0};
   // Guard of the denominator of (2): 1 + ripple is never taken below this.
   double min_ripple_gain{0.5};

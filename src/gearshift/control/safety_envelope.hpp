@@ -1,5 +1,5 @@
-// The output envelope, applied every cycle in this order (issue 6;
-// haptics_anchors lesson 2; docs/safety.md):
+// The output envelope, applied every cycle in this order (modelled on the
+// output stages of libfranka and OpenFFBoard; docs/safety.md):
 //   1. reject non-finite values anywhere in the command path (fault);
 //   2. clamp the knob force: the soft part of the rendering (profile curves,
 //      damping) to (1 - stiff_headroom) of the budget, the total with the stiff
@@ -43,7 +43,7 @@ struct SafetyLimits {
   double max_knob_force_n{150.0};  // per knob axis, after rendering
   // Share of max_knob_force_n kept for the stiff part (walls, end stops):
   // the rest of the rendering is clamped to (1 - stiff_headroom) of it
-  // (OpenFFBoard keeps 20 % for end stops, haptics_anchors lesson 2).
+  // (OpenFFBoard keeps 20 % for end stops, Firmware/FFBoard/Inc/Axis.h).
   double stiff_headroom{0.2};
   std::array<double, device::kAxisCount> max_joint_torque_nm{};  // per joint
   // A joint torque requested by the soft part of the rendering above this
@@ -58,7 +58,7 @@ struct SafetyLimits {
   // The velocity limiter starts taking away the force that accelerates the
   // knob along its motion above this speed, and has taken all of it at
   // velocity_limit_m_s + velocity_band_m_s (knob speeds in shifting are
-  // 0.3-1.5 m/s, DOMAIN.md 10 [E]).
+  // 0.3-1.5 m/s, assumption).
   double velocity_limit_m_s{2.0};
   double velocity_band_m_s{0.5};
   // Watchdog: knob speed above this is a fault (VelocityLimit); 0 = off.

@@ -1,8 +1,8 @@
 // Per-cycle timing statistics of the control thread, kept in fixed memory:
 // every array is sized at compile time, record() never allocates, locks or
 // throws, so the wall-clock driver can record every cycle from the control
-// thread (issue 6; ros2_control publishes per-cycle execution and period
-// statistics, haptics_anchors 2.1 and lesson 1).
+// thread (ros2_control's controller manager publishes per-cycle execution
+// and period statistics too).
 #pragma once
 
 #include <array>

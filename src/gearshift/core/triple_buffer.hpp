@@ -2,7 +2,8 @@
 // buffer): the non-real-time side publishes a complete new value whenever it
 // likes; the control tick picks up the newest one at a cycle boundary. Neither
 // side ever waits for the other, and the reader never sees a half-written
-// value (haptics_anchors lesson 4: never block at the RT/non-RT boundary).
+// value (never block at the RT/non-RT boundary; cf. realtime_tools'
+// RealtimeThreadSafeBox::try_get in ros2_control).
 #pragma once
 
 #include <array>

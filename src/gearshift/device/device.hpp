@@ -29,7 +29,7 @@ struct AxisCapabilities {
   double joint_max_rad{0.0};
   // Physical viscous damping and Coulomb friction at the joint, as
   // characterized (thesis 4.2.3): the b and f_c of the passivity bounds
-  // (DOMAIN.md 5). Zero when unknown, which is the conservative value.
+  // (docs/stability.md). Zero when unknown, which is the conservative value.
   double viscous_damping_nm_s_per_rad{0.0};
   double coulomb_friction_nm{0.0};
 

@@ -1,7 +1,7 @@
 // A device in front of another that, on request, misbehaves the way a bus or
 // a drive can: reads that time out, readings that stop changing (stale), a
 // communication error, a drive fault bit, an encoder spike. Everything else
-// passes through. It is how the fault-injection tests (issue 6) and the
+// passes through. It is how the fault-injection tests and the
 // dashboard's test hook reach the control loop's watchdogs without touching
 // the loop. Any thread may arm an injection (atomics); it takes effect on the
 // next read, on the control thread. Real-time safe.

@@ -1,5 +1,5 @@
 // Anti-spike stage for sampled positions, ahead of a velocity estimator
-// (DOMAIN.md 6; reference/passivity.md 5.3 items 1, 2 and 5). Per sample:
+// (thesis 4.2.2.5; docs/stability.md). Per sample:
 //
 //  1. Counter wrap: with a modulus M > 0 (the encoder counter's range in
 //     position units, e.g. 2^32 counts * resolution), the sample is moved by the

@@ -1,7 +1,7 @@
 // First-Order Adaptive Windowing (FOAW) velocity estimation:
 // F. Janabi-Sharifi, V. Hayward, C.-S. J. Chen, "Discrete-time adaptive
 // windowing for velocity estimation", IEEE Trans. Control Systems Technology
-// 8(6):1003-1009, 2000 (reference/passivity.md 5.1, DOMAIN.md 6).
+// 8(6):1003-1009, 2000 (thesis 4.2.2.5; docs/stability.md).
 //
 // At sample k the estimator tries windows n = 1, 2, ..., n_max (the last n + 1
 // samples), fits a straight line L_n to each and keeps the slope of the largest
@@ -44,7 +44,7 @@
 // Both fits estimate the velocity at the window centre: lag ~ nT/2, bias ~ a n T / 2
 // under acceleration a. At constant acceleration the window settles where the
 // chord's sag |a| (nT)^2 / 8 reaches the band, so nT ~ sqrt(8 d / |a|)
-// (reference/passivity.md 5.1, derived anchor).
+// (a derivation, not a figure of the paper; docs/stability.md).
 //
 // A residual of exactly d counts as inside (a 1e-9 relative margin absorbs the
 // rounding of the subtraction; quantized data hit |residual| = d often).

@@ -1,4 +1,4 @@
-// Extraction of a gearbox profile from recordings (thesis 6.2; DOMAIN.md 8;
+// Extraction of a gearbox profile from recordings (thesis 6.2;
 // docs/extraction.md). See extraction.hpp for what is measured and what comes
 // from the pattern.
 #include "gearshift/extract/extraction.hpp"
@@ -37,7 +37,7 @@ using gearbox::GearProfile;
 constexpr std::string_view kReverseGear = "R";
 // A repetition whose engaged hold lies this much short of the gear's median
 // did not engage fully (assumption: repetitions of one gear agree within
-// ~1 mm, DOMAIN.md 3 puts the detent bottom 4 mm before the end stop).
+// ~1 mm, and the detent bottom lies 4 mm before the end stop).
 constexpr double kShortEngagementM = 0.003;
 // Knots closer than this are merged (far below any feature of a profile).
 constexpr double kMinKnotGapM = 1e-6;
@@ -75,7 +75,7 @@ constexpr double kGateDisagreementM = 0.0005;
 constexpr std::size_t kMinSamplesPerBin = 2;
 // The force of a synchronization plateau is fitted over time with at most
 // this many segments, each at least this long (assumption: the plateau is
-// 50-500 ms, DOMAIN.md 3).
+// 50-500 ms).
 constexpr std::size_t kSyncMaxSegments = 5;
 constexpr double kSyncMinSegmentS = 0.01;
 // ... and at least this share of the plateau, so the end value of no segment

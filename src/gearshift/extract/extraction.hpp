@@ -1,5 +1,5 @@
 // Automatic extraction of a gearbox profile from recordings (thesis 6.2;
-// DOMAIN.md 8; docs/extraction.md). The shift pattern (a shipped or given
+// docs/extraction.md). The shift pattern (a shipped or given
 // gearbox profile) names the gears, their planes and directions and gives
 // the default values of everything a recording cannot measure (walls,
 // thresholds, stiffnesses, damping); the recordings give:
@@ -45,7 +45,7 @@ struct ExtractionOptions {
   // branch needs data in at least 4 bins of this width (assumption: 0.1 mm,
   // 2 x position noise).
   double branch_bin_m{0.0001};
-  double branch_min_segment_m{0.0005};  // brief: ~0.5 mm
+  double branch_min_segment_m{0.0005};  // assumption: ~0.5 mm
   // The shipped push branches have 16 segments, 3 of them the plateau that
   // is overlaid from the synchronization measurement.
   std::size_t branch_max_segments{16};
@@ -62,7 +62,7 @@ struct ExtractionOptions {
   // inertia of a 1 kg knob at the sweep's acceleration stays under ~1 N).
   double crossgate_max_speed_m_s{0.1};
   // A gate's position is searched this far around its engagements' mean
-  // selection (assumption: the in-gear play is 0.5-3 mm, DOMAIN.md 3) ...
+  // selection (assumption: the in-gear play is 0.5-3 mm) ...
   double gate_search_m{0.0015};
   // ... as the centre of symmetry of the crossgate curve over +- this
   // (assumption: crossgate detents 2-5 mm wide, well inside a 15-30 mm pitch).

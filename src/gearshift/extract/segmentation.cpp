@@ -1,5 +1,5 @@
 // Segmentation of recordings into engagements, phases and crossgate
-// registrations (thesis 6.2, DOMAIN.md 8). See segmentation.hpp.
+// registrations (thesis 6.2). See segmentation.hpp.
 #include "gearshift/extract/segmentation.hpp"
 
 #include <algorithm>
@@ -60,7 +60,7 @@ constexpr std::size_t kDepartureSamples = 3;
 constexpr double kMaxReboundM = 0.0015;
 constexpr double kReboundLookbackS = 0.06;
 // The engaged hold lies in the deepest quarter of the excursion (assumption:
-// end-stop overshoot <= 3 mm of a 45-55 mm stroke, DOMAIN.md 3).
+// end-stop overshoot <= 3 mm of a 45-55 mm stroke).
 constexpr double kEngagedFractionOfDeepest = 0.75;
 // A synchronization plateau lies clearly before the engaged position.
 constexpr double kSyncMaxFractionOfDeepest = 0.85;

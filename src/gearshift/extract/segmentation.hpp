@@ -1,5 +1,5 @@
-// Segmenting a recording (io/recording.hpp) into maneuvers (thesis 6.2;
-// DOMAIN.md 8): engagements are excursions out of the neutral lane along the
+// Segmenting a recording (io/recording.hpp) into maneuvers (thesis 6.2.1.2,
+// 6.2.2.2): engagements are excursions out of the neutral lane along the
 // engagement axis, each split into its phases by stable points (plateaus of
 // position over time); crossgate registrations are the motion along the
 // selection axis inside the neutral lane, outside any engagement.
@@ -24,7 +24,7 @@ struct SegmentationOptions {
   double lane_half_width_m{0.006};
   // An excursion counts as an engagement attempt once |engagement| exceeds
   // the lane by this much (assumption: an attempt reaches the synchronizer
-  // at ~15 mm, DOMAIN.md 3; a bounce off the neutral detent stays below ~10 mm).
+  // at ~15 mm; a bounce off the neutral detent stays below ~10 mm).
   double min_depth_beyond_lane_m{0.006};
   // Centred moving average before differentiating (assumption: 10 ms keeps
   // the 0.05 mm position noise at ~2 mm/s in the velocity at 1 kHz).
@@ -47,12 +47,12 @@ struct SegmentationOptions {
   double plateau_edge_m{0.00015};
   // A plateau during the push counts as synchronization only if the force
   // along s on it (its upper decile) exceeds the push phase's median by this much (assumption:
-  // DOMAIN.md 3, the sync plateau is 25-150 N against ~4 N of free travel,
+  // the sync plateau is 25-150 N against ~4 N of free travel,
   // and a static engagement's strut and friction stay below ~20 N).
   double min_sync_force_rise_n{20.0};
   // ... and only if the knob travels less than this on it (5 to 95 %):
-  // the blocker contact is stiff (assumption: >= 100 N/mm under <= 150 N,
-  // DOMAIN.md 3), while a slow static push moves on through its strut bump.
+  // the blocker contact is stiff (assumption: >= 100 N/mm under <= 150 N),
+  // while a slow static push moves on through its strut bump.
   double max_sync_travel_m{0.0015};
 };
 
@@ -66,7 +66,7 @@ struct Plateau {
   double duration_s() const noexcept { return end_s - start_s; }
 };
 
-// Phases of an engagement along s (DOMAIN.md 3). A static engagement (engine
+// Phases of an engagement along s (thesis 3.3, 5.3). A static engagement (engine
 // off) has no Sync and no FreeFly: FreeTravel runs up to Engaged.
 enum class Phase { Neutral, FreeTravel, Sync, FreeFly, Engaged, Return };
 std::string_view to_string(Phase phase) noexcept;

@@ -1,5 +1,5 @@
 // A gearbox profile: everything that makes the lever feel like one specific
-// gearbox (thesis ch. 5-6; DOMAIN.md 3-4; docs/gearbox-format.md). Plain data
+// gearbox (thesis ch. 5-6; docs/gearbox-format.md). Plain data
 // built by io/gearbox_loader from TOML, validated there, and read by the
 // renderer (which never modifies it).
 //

@@ -1,7 +1,8 @@
-// Impulse-timed release of the synchronizer's blocker ring (DOMAIN.md 3: in a
+// Impulse-timed release of the synchronizer's blocker ring (assumption: in a
 // dynamic engagement the impulse of the push on the ring, the integral of
-// F dt, not its peak, is the invariant; reference/gearshift.md 4: the cone
-// brings the speeds together in t = J / F, so a harder push releases sooner).
+// F dt, not its peak, is the invariant, as the cone equations of Socin and
+// Walters, SAE 680008, imply: the cone brings the speeds together in
+// t = J / F, so a harder push releases sooner; docs/gearbox-rendering.md).
 //
 // A gear with sync_impulse_n_s > 0 renders its push branch through the ring:
 //   - blocking: inside the sync window the push force integrates into the

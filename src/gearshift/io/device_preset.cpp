@@ -35,13 +35,13 @@ constexpr std::int64_t kFormatVersion = 1;
 constexpr int kMinPhysicsSubsteps = 20;  // sim/lever_model.hpp: ">= 20"
 constexpr int kMaxPhysicsSubsteps = 1000;
 // CiA 402 object 0x6063 (position actual internal value) is an INTEGER32, the
-// register the counts come from (reference/ethercat.md 3.5).
+// register the counts come from (CiA 402; Kollmorgen AKD webhelp, object 6063h).
 constexpr std::int64_t kMinRegisterCount = -2147483648LL;
 constexpr std::int64_t kMaxRegisterCount = 2147483647LL;
 // Peak force at the knob, Kt * peak current * ratio / R, per axis. Below 1 N
 // no haptic device is built (assumption; a Phantom Omni gives 3.3 N, recalled);
-// above 1000 N it is five times what a hand pushes on a gear lever (DOMAIN.md
-// 10: up to ~150-200 N; assumption).
+// above 1000 N it is five times what a hand pushes on a gear lever (up to
+// ~150-200 N; assumption).
 constexpr double kMinPeakKnobForceN = 1.0;
 constexpr double kMaxPeakKnobForceN = 1000.0;
 // A torque reference coarser than 1 % of the peak torque renders a
@@ -57,10 +57,10 @@ constexpr double kMaxNoiseFractionOfRevolution = 1.0 / 360.0;
 // source is named.
 constexpr KeyRange kDeviceRanges[] = {
     // Haptic loops run at 0.1-10 kHz (the thesis at 1-4 kHz; the AKD's
-    // EtherCAT cycles are 0.25-4 ms, reference/ethercat.md 3.2).
+    // EtherCAT cycles are 0.25-4 ms, Kollmorgen AKD EtherCAT manual 4.9-4.11).
     {"default_rate_hz", {.min = 100.0, .max = 10000.0, .unit = "Hz"}},
     {"supported_cycle_times_s", {.min = 1e-4, .max = 0.01, .unit = "s"}},
-    // Gear levers stand 0.2-0.3 m above the pivot (reference/gearshift.md).
+    // Gear levers stand 0.2-0.3 m above the pivot (assumption).
     {"geometry.lever_length_m", {.min = 0.05, .max = 1.0, .unit = "m"}},
     {"geometry.knob_height_m", {.min = 0.0, .max = 0.3, .unit = "m"}},
     {"gravity.lever_mass_kg", {.min = 0.0, .max = 10.0, .unit = "kg"}},
@@ -106,7 +106,7 @@ constexpr KeyRange kDeviceRanges[] = {
     {"limits.min_rad", {.min = -1.5, .max = 0.0, .unit = "rad", .max_exclusive = true}},
     {"limits.max_rad", positive_up_to(1.5, "rad")},
     // 2e4 N*m/rad is 380 N/mm at a 0.23 m knob, twice the stiffest gearbox
-    // wall (200 N/mm, DOMAIN.md 3); the presets' bumpers have 1000.
+    // wall (200 N/mm, assumption); the presets' bumpers have 1000.
     {"limits.stop_stiffness_nm_per_rad", positive_up_to(2e4, "N*m/rad")},
     {"limits.stop_damping_nm_s_per_rad", {.min = 0.0, .max = 100.0, .unit = "N*m*s/rad"}},
 };

@@ -1,4 +1,4 @@
-// The fault dump (issue 6; libfranka's ControlException::log): when a fault
+// The fault dump (as libfranka's ControlException::log): when a fault
 // latches, the last cycles of state and command up to and including the one
 // that faulted (control::ControlLoop::fault_history) go to a CSV file with the
 // telemetry log's columns (docs/telemetry.md) after '#' lines naming the cause:

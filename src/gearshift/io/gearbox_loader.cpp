@@ -51,7 +51,7 @@ constexpr std::string_view kReverseGear = "R";
 // (docs/gearbox-format.md lists them with these reasons; assumptions unless a
 // source is named).
 constexpr ValueRange kStroke = positive_up_to(0.1, "m");
-// Gate walls 30-150 N/mm, end stops 20-200 N/mm (DOMAIN.md 3): 500 N/mm leaves
+// Gate walls 30-150 N/mm, end stops 20-200 N/mm (typical): 500 N/mm leaves
 // 2.5x margin; a wall softer than 1 N/mm does not stop a hand.
 constexpr ValueRange kWallStiffness{.min = 1e3, .max = 5e5, .unit = "N/m"};
 constexpr ValueRange kWallDamping{.min = 0.0, .max = 500.0, .unit = "N*s/m"};
@@ -59,7 +59,7 @@ constexpr ValueRange kWallDamping{.min = 0.0, .max = 500.0, .unit = "N*s/m"};
 // (docs/stability.md); 200 N*s/m already takes 100 N at a 0.5 m/s shift.
 constexpr ValueRange kAxisDamping{.min = 0.0, .max = 200.0, .unit = "N*s/m"};
 // Lanes, gates and strokes: selection +-20-45 mm, engagement 45-60 mm, lanes
-// and free play of a few mm (DOMAIN.md 3); 0.1 m is twice the longest.
+// and free play of a few mm (typical); 0.1 m is twice the longest.
 constexpr ValueRange kPosition{.min = -0.1, .max = 0.1, .unit = "m"};
 constexpr ValueRange kSmallLength{.min = 0.0, .max = 0.01, .unit = "m"};
 constexpr KeyRange kGearboxRanges[] = {
@@ -89,7 +89,7 @@ constexpr KeyRange kGearboxRanges[] = {
     {"selection.damping_n_s_per_m", kAxisDamping},
     {"reverse.boundary_m", kPosition},
     // Curve knots: positions as above; a hand pushes a gear lever with up to
-    // ~150-200 N (DOMAIN.md 10), so 300 N covers a recording's peaks.
+    // ~150-200 N (assumption), so 300 N covers a recording's peaks.
     {"x_m", kPosition},
     {"force_n", {.min = -300.0, .max = 300.0, .unit = "N"}},
 };

@@ -49,10 +49,10 @@ constexpr ValueRange kStroke = positive_up_to(0.1, "m");
 constexpr ValueRange kFeature = positive_up_to(0.02, "m");
 constexpr ValueRange kSmall = positive_up_to(0.01, "m");
 constexpr KeyRange kModelRanges[] = {
-    // Reflected moving mass at the knob 0.3-1.5 kg (DOMAIN.md 3).
+    // Reflected moving mass at the knob 0.3-1.5 kg (assumption).
     {"knob.mass_kg", {.min = 0.05, .max = 5.0, .unit = "kg"}},
     // Cone friction of brass, molybdenum and carbon linings 0.06-0.15, half
-    // angles 6-7 degrees, linkage ratios 4-7 (reference/gearshift.md 1.3, 4).
+    // angles 6-7 degrees, linkage ratios 4-7 (assumptions; docs/recorder.md).
     {"synchronizer.cone_friction", {.min = 0.01, .max = 0.3, .kind = "a friction coefficient"}},
     {"synchronizer.cone_half_angle_deg", {.min = 1.0, .max = 30.0, .unit = "degrees"}},
     {"synchronizer.lever_ratio",

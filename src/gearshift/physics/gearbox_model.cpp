@@ -92,8 +92,8 @@ const ModelGear* GearboxModelParams::gear_in(std::size_t plane, int direction) c
 double sync_impulse_n_s(const GearboxModelParams& params, std::size_t gear,
                         double speed_difference_rad_s) noexcept {
   // Cone torque T_c = n mu_c F_s R_c / sin(alpha) with the sleeve force
-  // F_s = eta i F_knob (Socin & Walters, SAE 680008; reference/gearshift.md
-  // 1.3), and J d(dw)/dt = -T_c, so the knob impulse that brings dw to zero
+  // F_s = eta i F_knob (Socin & Walters, SAE 680008; docs/recorder.md),
+  // and J d(dw)/dt = -T_c, so the knob impulse that brings dw to zero
   // is int F_knob dt = J dw sin(alpha) / (n mu_c R_c eta i), whatever the push.
   const SynchronizerParams& sync = params.synchronizer;
   const ModelGear& g = params.gears[gear];
@@ -293,7 +293,8 @@ int GearboxModel::gear_at(Vec2 position_m) const noexcept {
 double GearboxModel::selection_elastic_n(double x) const noexcept {
   const SelectionParams& sel = params_.selection;
   // Bias springs toward the rest plane: soft inside the neutral play, then
-  // preload + rate (reference/gearshift.md 1.4, 2.3).
+  // preload + rate (bias springs toward 3-4, as workshop manuals describe
+  // them; the preload and the rate are assumptions).
   const double d = x - params_.planes[sel.rest_plane].selection_m;
   const double a = std::abs(d);
   const double bias = a <= sel.neutral_play_m
@@ -572,7 +573,7 @@ void GearboxModel::step(Vec2 operator_force_n, double dt_s) noexcept {
 
   // Synchronizer: the cone torque from this step's blocker force brings the
   // speed difference down (J d(dw)/dt = -T_c, T_c = n mu F_s R / sin(alpha),
-  // F_s = eta i F_knob; SAE 680008 via reference/gearshift.md 1.3).
+  // F_s = eta i F_knob; Socin & Walters, SAE 680008).
   if (active_gear_ >= 0) {
     const auto g = static_cast<std::size_t>(active_gear_);
     const ModelGear& gear = params_.gears[g];

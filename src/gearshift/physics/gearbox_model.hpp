@@ -4,8 +4,8 @@
 //
 // One point mass at the knob (the knob-reflected mass of lever, linkage,
 // rails and sleeve, plus the gripping hand's) moves in the knob plane
-// {x: selection, y: engagement}. Forces of the mechanism (DOMAIN.md 3,
-// reference/gearshift.md 1.2-1.4 and 2.3):
+// {x: selection, y: engagement}. Forces of the mechanism (thesis 2.5, 3.3;
+// docs/recorder.md; the numbers are assumptions):
 //   engagement axis, per gear along s = direction * y (>= 0 toward the gear):
 //     neutral detent | linkage Coulomb friction, rigid or with optional
 //     presliding compliance (the push/return hysteresis: cable hysteresis),
@@ -34,15 +34,15 @@
 
 namespace gearshift::physics {
 
-// Parameter defaults are the nominal values of DOMAIN.md 3 and
-// reference/gearshift.md 2.3 (assumptions); the model files set every one.
+// Parameter defaults are typical nominal values (assumptions); the model
+// files set every one.
 struct ModelPlane {
   std::string name;
   double selection_m{0.0};  // from the neutral rest point
 };
 
-// Cone synchronizer constants shared by every gear (reference/gearshift.md
-// 1.3; Socin & Walters, SAE 680008).
+// Cone synchronizer constants shared by every gear (Socin & Walters,
+// SAE 680008).
 struct SynchronizerParams {
   double cone_friction{0.1};           // mu_c
   double cone_half_angle_rad{0.1134};  // alpha (6.5 deg)
@@ -185,7 +185,7 @@ struct GearboxModelParams {
 // Sync impulse at the knob implied by the cone equations: the integral over
 // the blocking interval of the axial force at the knob (blocker contact plus
 // strut), int F dt = J * dw * sin(alpha) / (n * mu * R * eta * i)
-// (reference/gearshift.md 1.3). The operator's impulse adds what the linkage
+// (from Socin & Walters, SAE 680008). The operator's impulse adds what the linkage
 // friction takes and less the momentum the knob brings into the contact.
 double sync_impulse_n_s(const GearboxModelParams& params, std::size_t gear,
                         double speed_difference_rad_s) noexcept;

@@ -33,9 +33,9 @@ constexpr double kMinRateHz = 50.0;
 constexpr double kMaxRateHz = 20000.0;
 constexpr double kMinPhysicsRateHz = 10000.0;
 
-// The operator's timing and effort (DOMAIN.md 10: shifts 0.15-0.5 s,
-// knob speeds 0.3-1.5 m/s, hand force up to ~150 N; reference/gearshift.md 4:
-// push 40-120 N rising in 30-80 ms). Assumptions inside those ranges.
+// The operator's timing and effort: assumptions inside typical ranges (shifts
+// 0.15-0.5 s, knob speeds 0.3-1.5 m/s, hand force up to ~150 N, a push of
+// 40-120 N rising in 30-80 ms; the ranges are assumptions too).
 constexpr double kHoldNeutralS = 0.3;
 constexpr double kHoldEngagedS = 0.3;
 constexpr double kSettleInPlaneS = 0.15;
@@ -57,13 +57,13 @@ constexpr double kPushReleaseS = 0.015;
 // next move takes up, as the shipped C635 and C514 recordings show).
 constexpr double kPullThroughN = 20.0;
 constexpr double kPullThroughLagM = 0.007;
-// The arm's push is force-limited with a velocity limit (reference/
-// gearshift.md 4: "driver = force-limited source (target 40-120 N, rise
-// 30-80 ms) with velocity limit 0.3-1.5 m/s"; Hill's force-velocity
-// relation): it fades linearly to nothing as the knob's speed along the push
-// reaches this (assumption: the middle of that range). Without it the push
-// held through the free fly after the synchronizer drives the knob into the
-// end stop at 2 m/s, and it rebounds 20-27 mm.
+// The arm's push is force-limited with a velocity limit (assumption: a
+// force-limited source, target 40-120 N rising in 30-80 ms, with a velocity
+// limit of 0.3-1.5 m/s; Hill's force-velocity relation): it fades linearly
+// to nothing as the knob's speed along the push reaches this (assumption:
+// the middle of that range). Without it the push held through the free fly
+// after the synchronizer drives the knob into the end stop at 2 m/s, and it
+// rebounds 20-27 mm.
 constexpr double kArmMaxSpeedM_S = 0.9;
 // The hand feels the lever blocked when it lags the plan by this much along
 // the stroke while (nearly) not moving.

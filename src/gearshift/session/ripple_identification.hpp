@@ -1,9 +1,9 @@
 // Identification of the motors' torque ripple and cogging on the simulated
-// lever (reference/passivity.md 7 recipe, acceptance T7 in section 8;
-// DOMAIN.md 7). Non-real-time: runs its own stiff joint-space position loop
-// on a sim::SimulatedLever through the Device interface (no operator, no
-// hand), may allocate, and returns the harmonic map the real-time
-// control::RippleCompensator uses.
+// lever (thesis 4.2.2.4; forward and reverse constant-velocity sweeps, as
+// docs/ripple-compensation.md describes). Non-real-time: runs its own stiff
+// joint-space position loop on a sim::SimulatedLever through the Device
+// interface (no operator, no hand), may allocate, and returns the harmonic
+// map the real-time control::RippleCompensator uses.
 //
 // Method, per axis (both axes sweep at the same time; they are independent
 // but for gravity, which the fit absorbs):
@@ -99,7 +99,7 @@ struct RippleIdentification {
 // state) and fits the map. With `compensator`, the loop's torque passes
 // through it before it is written and the fit sees the loop's own command:
 // the result is then the ripple and cogging that remain after compensation
-// (acceptance T7). Throws InputError("ripple identification", ...) on
+// (how the residual is judged). Throws InputError("ripple identification", ...) on
 // invalid options (orders not positive whole numbers or more than
 // control::kMaxRippleHarmonics, equal bias levels, ...).
 RippleIdentification identify_ripple(sim::SimulatedLever& lever,

@@ -32,7 +32,8 @@ constexpr double kRetreatM = 0.012;
 // transient has had 40 % of the hold to settle.
 constexpr double kJudgedHoldFraction = 0.6;
 // Dither amplitude in counts of position: enough to cross a count boundary
-// (reference/passivity.md 3.2: test the quantization mode with a dither).
+// (Abbott & Okamura 2005's quantization mode: a dither shows it, a steady
+// push does not).
 constexpr double kDitherCounts = 2.0;
 
 // A stable contact holds still: at the end of the still hold the true knob

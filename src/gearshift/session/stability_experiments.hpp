@@ -29,7 +29,7 @@ struct WallExperimentOptions {
   std::uint64_t seed{1};
   double push_force_n{20.0};
   // Speed of the hand's set-point as it reaches the wall's surface: the knob
-  // hits the wall at about this speed (hit-and-hold, passivity.md 4.2).
+  // hits the wall at about this speed (a hit-and-hold maneuver).
   double approach_speed_m_s{0.1};
   double hold_s{2.0};  // the first half still, the second dithered
   // Press/release speed scale: the release of the push ramps over this time.

@@ -8,12 +8,12 @@ namespace gearshift::sim {
 namespace {
 
 // Translational hand/arm impedance at the knob, light to co-contracted.
-// DOMAIN.md 10: about 0.5 kg, 5-10 N s/m, stiffness from ~100 N/m (light
-// fingertip) to a few thousand N/m (co-contracted), hand force up to ~150 N.
-// reference/passivity.md 4.1: whole arm M = 0.554 kg, B = 6.45 N s/m,
-// K = 135 N/m (HapticMaster, srep18004); stiffness and damping rise with grip
-// force (Hasser & Cutkosky); its suggested sweep set spans 0.05-1.5 kg,
-// 1-40 N s/m, 50-4000 N/m. The four presets below are assumptions chosen
+// About 0.5 kg, 5-10 N s/m, stiffness from ~100 N/m (light fingertip) to a
+// few thousand N/m (co-contracted), hand force up to ~150 N (assumptions).
+// Measured: whole arm M = 0.554 kg, B = 6.45 N s/m, K = 135 N/m (HapticMaster,
+// Sci. Rep. srep18004); stiffness and damping rise with grip force (Hasser &
+// Cutkosky). A sweep set around those spans 0.05-1.5 kg, 1-40 N s/m,
+// 50-4000 N/m (assumption). The four presets below are assumptions chosen
 // inside that bracket, not one paper's numbers.
 std::vector<GripPreset> make_presets() {
   return {
@@ -52,7 +52,7 @@ const GripPreset& grip_preset(std::string_view name) {
 
 Vec2 Hand::force_n(const HandTarget& target, Vec2 knob_position_m,
                    Vec2 knob_velocity_m_s) const noexcept {
-  // F = F_ff + K (x_d - x) + B (v_d - v) (DOMAIN.md 10), then a vector
+  // F = F_ff + K (x_d - x) + B (v_d - v) (docs/maneuvers.md), then a vector
   // saturation: the arm's strength limits the magnitude, not each axis, so
   // the push keeps its direction when it saturates.
   const Vec2 force = target.feedforward_force_n +

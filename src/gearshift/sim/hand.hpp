@@ -1,6 +1,6 @@
 // The operator's hand at the knob: a mass rigidly gripping the knob, coupled
 // through the arm's stiffness and damping to a planned set-point, plus a
-// feed-forward push, with the total force saturated (DOMAIN.md section 10).
+// feed-forward push, with the total force saturated (docs/maneuvers.md).
 //   F = sat_Fmax( F_ff + K (x_d - x) + B (v_d - v) )
 #pragma once
 
@@ -22,7 +22,7 @@ struct GripPreset {
 };
 
 // Presets from a light fingertip to a co-contracted grip. Values bracket the
-// measurements collected in reference/passivity.md 4.1 and DOMAIN.md 10
+// published measurements listed in hand.cpp and docs/maneuvers.md
 // (assumptions, not one paper's numbers).
 const std::vector<GripPreset>& grip_presets();
 // Throws InputError("--grip", ...) listing the valid names when unknown.

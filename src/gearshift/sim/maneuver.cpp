@@ -20,12 +20,12 @@ constexpr const char* kWhere = "--maneuver";
 // metres, a missing decimal point) rather than model a physical bound.
 constexpr double kMaxHoldS = 600.0;
 constexpr double kMaxMoveCoordinateM = 0.2;  // assumption: 4x the +-50 mm engaged position
-// DOMAIN.md 10: knob speeds 0.3-1.5 m/s; 3 m/s leaves a 2x margin (assumption).
+// Knob speeds are 0.3-1.5 m/s; 3 m/s leaves a 2x margin (assumption).
 constexpr double kMaxSpeedM_S = 3.0;
 constexpr double kMaxSweepAmplitudeM = 0.1;
 constexpr double kMaxSweepPeriodS = 60.0;
 constexpr int kMaxSweepCycles = 1000;
-// DOMAIN.md 10: hand force up to ~150 N; 200 N lets a press test saturation.
+// Hand force up to ~150 N (assumption); 200 N lets a press test saturation.
 constexpr double kMaxPressForceN = 200.0;
 // Engagement closer to 0 than this counts as "in the neutral lane".
 constexpr double kLaneToleranceM = 1e-9;

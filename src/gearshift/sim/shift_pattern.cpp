@@ -13,7 +13,7 @@ const GearSlot* ShiftPattern::find(std::string_view gear) const noexcept {
 
 namespace {
 
-// DOMAIN.md 3 (typical values, assumptions): gate pitch 20 mm, rest on the
+// Typical values (assumptions): gate pitch 20 mm, rest on the
 // 3-4 plane, engaged at +-50 mm (end stop at 50-55 mm). Selection grows to the
 // right, engagement is positive forward: odd gears forward, even gears back,
 // reverse forward in the leftmost plane.

@@ -27,8 +27,7 @@ struct ShiftPattern {
 };
 
 // 6 + R, planes R | 1-2 | 3-4 | 5-6 at 20 mm pitch, rest on 3-4, engaged at
-// +-50 mm, R forward in the leftmost plane (DOMAIN.md 3: typical values,
-// assumptions).
+// +-50 mm, R forward in the leftmost plane (typical values, assumptions).
 const ShiftPattern& default_shift_pattern();
 
 }  // namespace gearshift::sim

@@ -3,8 +3,8 @@
 // is an AxisMethod; the 2-D StabilityFilter runs one per knob axis, so the
 // method can differ between selection and engagement.
 //
-// Sign convention (reference/passivity.md 1.2, restated for impedance
-// display): forces are those the display applies to the operator's hand at
+// Sign convention (Hannaford & Ryu 2002, restated for impedance display;
+// docs/stability.md): forces are those the display applies to the operator's hand at
 // the knob. Over one sample the display does work W = F_held * dx on the
 // operator; the port absorbs energy when W < 0. A passive spring rendered
 // ideally gives sum(-F_held * dx) = K x^2 / 2 >= 0.

@@ -1,5 +1,5 @@
-// Memory-Based Passivation Approach for one axis (Ryu & Yoon; principle and
-// reconstruction in reference/passivity.md 2, thesis 5.7.3), in two forms:
+// Memory-Based Passivation Approach for one axis (Ryu & Yoon; thesis 3.1.4,
+// 5.7.3; the reconstruction is in docs/stability.md), in two forms:
 //
 //  "mbpa"  pointwise: while pressing into the VE force, remember for every
 //          memory cell crossed the force the drive actually held; while

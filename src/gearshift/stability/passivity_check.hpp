@@ -1,7 +1,7 @@
 // Analytic passivity and stability limits of a sampled virtual wall
 // F = -K x - B v_hat (v_hat a backward difference) rendered through a
-// zero-order hold on a device with viscous damping b (reference/passivity.md
-// 3.1-3.2, DOMAIN.md 5). Pure arithmetic, non-real-time side (it validates and
+// zero-order hold on a device with viscous damping b (thesis 3.1.2;
+// docs/stability.md). Pure arithmetic, non-real-time side (it validates and
 // throws); the numerical counterpart is port_energy.hpp.
 #pragma once
 
@@ -31,24 +31,24 @@ const char* passivity_limit_name(PassivityLimit limit) noexcept;
 struct PassivityReport {
   double sample_period_s{0.0};
 
-  // Colgate & Schenkel 1997 (reference/passivity.md 3.1): b > K T/2 + |B|;
+  // Colgate & Schenkel 1997 (J. Robotic Systems 14(1)): b > K T/2 + |B|;
   // the largest passive K is 2 (b - |B|)/T, clamped at 0 (|B| >= b: no K >= 0
   // is passive).
   bool colgate_holds{false};
   double colgate_max_stiffness_n_per_m{0.0};
 
-  // Gil, Avello, Rubio, Florez 2004 (reference/passivity.md 3.2, [L]): the
+  // Gil, Avello, Rubio, Florez 2004 (IEEE TCST 12(4)): the
   // linear stability limit K < 2 (b + B)/T, clamped at 0. A stability line,
   // not a passivity one, so it never becomes the binding limit below.
   bool stability_holds{false};
   double stability_max_stiffness_n_per_m{0.0};
 
-  // Abbott & Okamura 2005 (reference/passivity.md 3.2, [L]): K < 2 f_c/Delta;
+  // Abbott & Okamura 2005 (IEEE T-RO 21(5)): K < 2 f_c/Delta;
   // +infinity when resolution_m is 0 (no quantization). K = 0 always holds.
   bool quantization_holds{false};
   double quantization_max_stiffness_n_per_m{0.0};
 
-  // Rule of thumb, not an exact boundary (reference/passivity.md 3.2, [L];
+  // Rule of thumb, not an exact boundary (assumption;
   // Hulin et al. 2014 give the exact one): a delay of d samples adds about
   // K d T to the damping needed, b > K (T/2 + d T) + |B|, so K_max =
   // (b - |B|)/(T (1/2 + d)), clamped at 0. Equal to Colgate's line when d = 0.

@@ -1,4 +1,4 @@
-// Port-energy test (reference/passivity.md 3.3). Derivation of the analytic
+// Port-energy test (docs/stability.md). Derivation of the analytic
 // lines the tests compare against, for NoMethod, no delay, no quantization or
 // friction, x_n = A sin(theta n), theta = w T:
 //   dx_n has phasor A (e^{j theta} - 1); the held force F_n = -K x_n - B (x_n -
@@ -475,7 +475,7 @@ void write_zwidth_csv(const std::string& path, const ZWidthTable& table) {
   };
   text +=
       "# gearshift Z-width: port-energy test with an ideal position source "
-      "(reference/passivity.md 3.3)\n";
+      "(docs/stability.md)\n";
   text += "# method: " + table.method + "\n";
   text += std::string("# criterion: ") + criterion_name(table.criterion) +
           (table.criterion == ZWidthCriterion::Passivity

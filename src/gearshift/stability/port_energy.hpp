@@ -1,5 +1,5 @@
 // Worst-case port-energy test and Z-width of a stability method
-// (reference/passivity.md 3.3, 3.5, 8 T1/T2/T6).
+// (Colgate & Brown 1994 define the Z-width; docs/stability.md).
 //
 // An ideal position source (the "human") moves the knob along x(t) while a
 // 1-D bilateral virtual wall F_VE = -K q - B v_hat is rendered: q is the
@@ -58,7 +58,7 @@ struct PortEnergyConfig {
   // Excitation amplitude A and centre x_c. Irrelevant for a linear port; with
   // friction or quantization the result depends on them. Assumption: 1 mm is a
   // typical vibration amplitude at the knob. With quantization, a centre on a
-  // count boundary (0) and A < Delta give the dither of passivity.md 8 T2.
+  // count boundary (0) and A < Delta give the quantization-mode dither.
   double amplitude_m{1.0e-3};
   double center_m{0.0};
   // Frequencies are w T = 2 pi m / N for integers m, N = samples_per_window,
@@ -74,8 +74,8 @@ struct PortEnergyConfig {
   double energy_relative_tolerance{1.0e-9};
   // Also accept E >= -work_allowance_samples * (largest |F_held dx| of one
   // sample). Observer-based methods (TDPA) learn a sample's work only after it
-  // is done, so their guarantee is passivity up to one sample's work (issue 4
-  // acceptance 2 judges them so): set 1 for them. Keep 0 for the Colgate
+  // is done, so their guarantee is passivity up to one sample's work (the
+  // tests judge them so, docs/stability.md): set 1 for them. Keep 0 for the Colgate
   // reproduction: a plain wall's deficit grows like L theta^2 per unit of K
   // while one sample's work grows like theta, so an allowance moves a DC-binding
   // limit (B < 0, delay) by about 4/(L theta) at the lowest frequency.

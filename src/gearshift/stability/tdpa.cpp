@@ -28,7 +28,7 @@ double Tdpa::apply(const AxisSample& sample) noexcept {
   free_s_ = sample.rendered_force_n == 0.0 ? free_s_ + dt : 0.0;
   if (params_.reset_out_of_contact && free_s_ >= params_.reset_after_free_s) {
     // Out of contact for a while: start the next contact's books afresh (as
-    // the energy-bounding algorithm does, passivity.md 2.4), so a debt left
+    // the energy-bounding algorithm of Kim & Ryu 2004 does), so a debt left
     // by one contact is not repaid as damping in free space. Not at once:
     // a knob buzzing across a gate's free play leaves and re-enters contact
     // every few samples, and fresh books each time would let every contact

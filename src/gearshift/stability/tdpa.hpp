@@ -1,7 +1,7 @@
 // Time Domain Passivity Approach for one axis (Hannaford & Ryu, IEEE TRA
 // 18(1), 2002), with the observer placed where the energy leaks: the force
-// the drive actually held times the measured displacement
-// (reference/passivity.md 1.3 pitfall 1). docs/stability.md derives it.
+// the drive actually held times the measured displacement (an observer of
+// the ideal sampled port misses the hold's leak). docs/stability.md derives it.
 //
 //   passivity observer   E(n) = E(n-1) - F_held(n-1) dx(n) + (b_c / T) dx(n)^2
 //   reference (optional) R(n) = R(n-1) - (F_VE(n) + F_VE(n-1))/2 dx(n)
@@ -34,7 +34,7 @@ struct TdpaParams {
   // Slew of the controller's force per sample: max(step_n, step_fraction
   // times the recent peak |F_VE|, which decays with peak_memory_s). Without it
   // the damper's force flips sign with v at every reversal, a chatter of
-  // 2 alpha |dv| (reference/passivity.md 1.3 item 2); relative to the peak,
+  // 2 alpha |dv|; relative to the peak,
   // not the present force, so the controller can still act as a contact ends.
   double max_force_step_n{0.05};
   double max_force_step_fraction{0.1};

@@ -1,7 +1,7 @@
-// Validation of a gearbox profile against a recording (issue 5; DOMAIN.md 8;
-// docs/validation.md): replay the recorded maneuver on the simulated lever
-// rendering the profile, then compare rendered with recorded force per gear
-// and per phase, and the shift-quality metrics side by side.
+// Validation of a gearbox profile against a recording (docs/validation.md):
+// replay the recorded maneuver on the simulated lever rendering the profile,
+// then compare rendered with recorded force per gear and per phase, and the
+// shift-quality metrics side by side.
 //
 // Replay: the closed loop of a normal session (device preset, GearboxRenderer,
 // control loop, stability layer on the stiff part, safety envelope, ripple
@@ -40,7 +40,7 @@ namespace gearshift::validation {
 // docs/validation.md): 100 N/mm, stiffer than every profile slope outside the
 // synchronizer ramp, so the knob goes where the recording went; 400 N s/m,
 // so that a profile ramp of up to K = 2 b / T = 800 N/mm stays passive at
-// 1 kHz (DOMAIN.md 5: b > K T / 2; c635's pre-sync ramp is 156 N/mm, and a
+// 1 kHz (Colgate & Schenkel: b > K T / 2; c635's pre-sync ramp is 156 N/mm, and a
 // human grip's 5-30 N s/m lets the knob chatter on it); no attached mass, so
 // the load force IS the force at the knob; up to 300 N, so that the safety
 // envelope (about 136 N on thesis-akd), not the grip, is the limit.

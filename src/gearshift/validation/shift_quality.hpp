@@ -1,5 +1,5 @@
 // Shift quality of a recording judged against a gearbox profile's windows
-// (DOMAIN.md 3 and 8; docs/validation.md): the recording is cut into
+// (docs/validation.md): the recording is cut into
 // engagements (one excursion of the knob from the neutral lane into a gate and
 // back), each sample gets a gear, a phase of the engagement and a stroke
 // (push toward the gear or pull back), and the shift-quality metrics are
@@ -54,7 +54,8 @@ const char* to_string(Stroke stroke) noexcept;
 inline constexpr double kPreSyncMarginM = 0.001;
 inline constexpr double kUnblockMarginM = 0.002;
 // Half width of the second-bump phase around the bump (assumption: the
-// shipped bumps rise and fall within 1 mm; DOMAIN.md 3: 10-20 ms at the knob).
+// shipped bumps rise and fall within 1 mm; a second bump lasts 10-20 ms at
+// the knob).
 inline constexpr double kSecondBumpHalfWidthM = 0.0015;
 // An engagement starts and ends where the knob is back within this margin of
 // its closest approach to neutral between two excursions (assumption: well
