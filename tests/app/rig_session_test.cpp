@@ -161,7 +161,8 @@ void expect_the_sequence_as_on_the_built_in_device(RigSession& test, int rate_hz
       std::string("--grip firm --gearbox c635 --no-wait-for-knob --maneuver ") + kSequence,
       "exec \"$GEARSHIFT\" run --device ethercat:ecm0 --gearbox c635 --rate " + rate +
           " --duration 6 --fault-dump none --json" + kLoadedMachine + kLoadedMachineSilence);
-  ASSERT_EQ(run.status, 0) << run.err << test.rig_text();
+  // The session's own summary says which check or fault gave a status 1.
+  ASSERT_EQ(run.status, 0) << run.err << run.out << test.rig_text();
   const json got = parse_json(run.out);
   EXPECT_EQ(got["fault"], "none") << got.dump(2);
   const std::vector<std::string> gears{"1", "2", "3", "4", "5", "6", "R"};
