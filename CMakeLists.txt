@@ -7,8 +7,12 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # Static libraries that a consumer may link into a shared object (the Python
-# module, a plugin): position-independent code.
-set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# module, a plugin): position-independent code, in the trees that install.
+# The sanitizer trees keep the compiler's default (PIE): their wall-clock
+# session tests run close to their deadlines on 2 cores.
+if(NOT GEARSHIFT_SANITIZE AND NOT GEARSHIFT_SANITIZE_THREAD)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 # As a subproject (add_subdirectory, FetchContent) gearshift builds its
 # libraries only, with its warnings and -Werror on its own targets alone
@@ -41,6 +45,9 @@ add_library(gearshift_options INTERFACE)
 target_compile_options(gearshift_options INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Woverloaded-virtual
   -Wold-style-cast -Wimplicit-fallthrough
+  # -fPIC would otherwise keep GCC from inlining a function another object
+  # could interpose; nothing in gearshift is meant to be interposed.
+  -fno-semantic-interposition
   # -O2 after CMake's Release -O3 (the last -O wins): GCC 12's -O3 raises false
   # -Wrestrict warnings inside libstdc++'s std::string (GCC PR 105329) that
   # -Werror turns into build failures; the simulation meets its speed goal at -O2.
