@@ -11,7 +11,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # The sanitizer trees keep the compiler's default (PIE): their wall-clock
 # session tests run close to their deadlines on 2 cores.
 if(NOT GEARSHIFT_SANITIZE AND NOT GEARSHIFT_SANITIZE_THREAD)
-  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON CACHE BOOL "Build position-independent code")
 endif()
 
 # As a subproject (add_subdirectory, FetchContent) gearshift builds its

@@ -63,11 +63,23 @@ test: check-format lint build-cli test-consumer test-asan test-tsan
 test-consumer: build-cli
 	@bash scripts/test-consumer.sh build
 
+# The loop the product exists for, on matching data: a profile extracted from
+# recordings (of the recorder's model C635, data/recordings/), rendered on the
+# simulated lever, and compared with the recording it came from.
 demo: build-cli
 	@mkdir -p out
-	@$(GEARSHIFT) simulate --gearbox c635 --grip firm --method tdpa --log out/demo.csv --force
-	@echo "demo: telemetry log in out/demo.csv (columns: docs/telemetry.md)"
-	@$(GEARSHIFT) report out/demo.csv --recording data/recordings/c635-static.csv --profile c635 -o out/report --force
+	@echo "demo: 1/4 extract a profile from the static and crossgate recordings of C635"
+	@$(GEARSHIFT) extract data/recordings/c635-static.csv data/recordings/c635-crossgate.csv \
+	  --pattern c635 -o out/c635-extracted.toml --force --json >/dev/null
+	@echo "demo: profile in out/c635-extracted.toml"
+	@echo "demo: 2/4 render it: a simulated driver shifts through every gear"
+	@$(GEARSHIFT) simulate --gearbox out/c635-extracted.toml --grip firm --method tdpa \
+	  --log out/demo.csv --force
+	@echo "demo: 3/4 replay the recording on the rendered profile: what would a driver notice?"
+	@set -o pipefail; $(GEARSHIFT) validate --profile out/c635-extracted.toml \
+	  --recording data/recordings/c635-static.csv | tail -n 4
+	@echo "demo: 4/4 the report of the session against the recording"
+	@$(GEARSHIFT) report out/demo.csv --recording data/recordings/c635-static.csv -o out/report --force
 	@echo "demo: report in out/report/report.html"
 
 # The Google Benchmark suite, then the control thread's wake-up latency next

@@ -52,7 +52,8 @@ inline CLI::Validator non_negative_integer() {
                    ? std::string()
                    : "expected a non-negative integer, got '" + text + "'";
       },
-      "UINT");
+      // No name of its own: CLI11 would print the type twice, "UINT:UINT".
+      "");
 }
 
 // A numeric option's value inside its plausible range, else the one line

@@ -78,8 +78,14 @@ int run(int argc, char** argv) {
     if (e.get_exit_code() == 0) {
       return app.exit(e);  // --help, --version
     }
-    std::fprintf(stderr, "gearshift: error: %s (see 'gearshift --help')\n",
-                 first_line(e.what()).c_str());
+    // The help of the (sub)command whose arguments were wrong.
+    std::string command = "gearshift";
+    for (const CLI::App* at = &app; !at->get_subcommands().empty();) {
+      at = at->get_subcommands().front();
+      command += " " + at->get_name();
+    }
+    std::fprintf(stderr, "gearshift: error: %s (see '%s --help')\n", first_line(e.what()).c_str(),
+                 command.c_str());
     return kExitBadInput;
   }
 

@@ -97,6 +97,22 @@ void expect_one_line_error(const CliResult& r, const std::string& needle) {
   EXPECT_EQ(r.err.rfind("gearshift: error: ", 0), 0U) << r.err;
 }
 
+TEST(Cli, AnArgumentErrorPointsAtTheHelpOfItsOwnSubcommand) {
+  const CliResult simulate = run_cli({"simulate", "--no-such-flag"});
+  expect_one_line_error(simulate, "(see 'gearshift simulate --help')");
+  const CliResult wall = run_cli({"stability", "wall"});  // --stiffness is required
+  expect_one_line_error(wall, "(see 'gearshift stability wall --help')");
+  const CliResult top = run_cli({"no-such-command"});
+  expect_one_line_error(top, "(see 'gearshift --help')");
+}
+
+TEST(Cli, HelpShowsEachOptionsTypeOnce) {
+  const CliResult r = run_cli({"simulate", "--help"});
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("--seed UINT"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("UINT:UINT"), std::string::npos) << r.out;
+}
+
 TEST(Cli, HelpListsCommandsAndExitsZero) {
   const CliResult r = run_cli({"--help"});
   EXPECT_EQ(r.status, 0);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iterator>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "gearshift/core/input_error.hpp"
 #include "gearshift/core/random.hpp"
@@ -617,6 +619,25 @@ TEST(GearboxLoader, VersionTwoAddsCurvesAcrossTheGatesAndLaneWideDetentsAndVersi
   EXPECT_EQ(reread.grid.lane_detent, gearbox::LaneDetent::Lane);
   EXPECT_EQ(reread.gears[0].across.x(), v2.gears[0].across.x());
   EXPECT_EQ(reread.gears[0].across.y(), v2.gears[0].across.y());
+}
+
+TEST(GearboxLoader, AFileNamedWithoutDirectoryOrSuffixLoadsAndAShippedNameWinsOverIt) {
+  const std::filesystem::path before = std::filesystem::current_path();
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
+                                    ("gearshift_bare_name_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::filesystem::current_path(dir);
+  std::string text = format_gearbox_profile(load_gearbox_profile("c514"));
+  std::ofstream("mybox") << text;
+  std::ofstream("c635") << text;  // a file named like a shipped profile
+  const GearboxProfile mine = load_gearbox_profile("mybox", "--pattern");
+  const GearboxProfile shipped = load_gearbox_profile("c635");
+  std::filesystem::current_path(before);
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(mine.name, load_gearbox_profile("c514").name);
+  EXPECT_EQ(mine.origin, "mybox");
+  EXPECT_EQ(shipped.name, load_gearbox_profile("c635").name);
+  EXPECT_NE(shipped.origin, "c635");
 }
 
 TEST(GearboxLoader, UnknownEmbeddedNameListsTheValidOnes) {

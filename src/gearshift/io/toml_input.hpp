@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <initializer_list>
 #include <limits>
 #include <optional>
@@ -19,6 +20,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -523,6 +525,12 @@ auto load_named(const std::string& name_or_path, const std::vector<EmbeddedPrese
     if (preset.name == name_or_path) {
       return parse(preset.toml, std::string(preset.origin));
     }
+  }
+  // A file named without a directory or the .toml suffix ("myfile"): a
+  // shipped name above wins over a file of the same name here.
+  std::error_code ignored;
+  if (!name_or_path.empty() && std::filesystem::exists(name_or_path, ignored)) {
+    return parse(read_input_file(name_or_path, max_bytes, file_kind), name_or_path);
   }
   throw InputError(option, "unknown " + std::string(what) + " '" + one_line(name_or_path) +
                                "': expected one of " + join(sorted_names(embedded), ", ") +
