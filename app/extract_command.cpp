@@ -19,6 +19,7 @@
 
 #include "commands.hpp"
 #include "gearshift/core/input_error.hpp"
+#include "gearshift/core/text.hpp"
 #include "gearshift/extract/extraction.hpp"
 #include "gearshift/extract/segmentation.hpp"
 #include "gearshift/gearbox/gearbox_profile.hpp"
@@ -122,8 +123,9 @@ void print_summary(const extract::ExtractionResult& result, const ExtractArgs& a
              args.recordings.size(), result.samples, args.pattern, args.output);
   fmt::print("  {:<6} {:>10}  {:<12} {:>11}\n", "plane", "selection", "from", "engagements");
   for (const extract::PlaneResult& plane : result.planes) {
-    fmt::print("  {:<6} {:>+7.2f} mm  {:<12} {:>11}\n", plane.name, plane.selection_m * 1e3,
-               extract::to_string(plane.source), plane.engagements);
+    fmt::print("  {:<6} {:>+7.2f} mm  {:<12} {:>11}\n", plane.name,
+               printable(plane.selection_m * 1e3, 2), extract::to_string(plane.source),
+               plane.engagements);
   }
   fmt::print("\n  {:<4} {:<6} {:>3} {:>5} {:>9} {:>8} {:>10} {:>12} {:>8} {:>10}\n", "gear",
              "plane", "dir", "reps", "engaged", "dynamic", "sync peak", "sync impulse", "blocker",

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "gearshift/core/text.hpp"
 #include "gearshift/gearbox/gearbox_profile.hpp"
 #include "gearshift/io/device_preset.hpp"
 #include "gearshift/io/gearbox_loader.hpp"
@@ -55,8 +56,8 @@ void print_pattern(const gearbox::GearboxProfile& profile) {
              bottom);
   std::string positions;
   for (const gearbox::Plane& plane : profile.planes) {
-    positions +=
-        fmt::format("{:>{}}", fmt::format("{:+.0f}", plane.selection_m * 1e3), kColumnWidth);
+    positions += fmt::format(
+        "{:>{}}", fmt::format("{:+.0f}", printable(plane.selection_m * 1e3, 0)), kColumnWidth);
   }
   fmt::print(" {}   plane selection [mm]\n", positions);
 }

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "gearshift/core/text.hpp"
 #include "gearshift/io/command_files.hpp"
 #include "gearshift/io/device_preset.hpp"
 #include "gearshift/io/gearbox_loader.hpp"
@@ -26,7 +27,9 @@ struct RunArgs {
   bool force{false};
 };
 
-std::string knob_mm(Vec2 v) { return fmt::format("({:+.1f}, {:+.1f})", v.x * 1e3, v.y * 1e3); }
+std::string knob_mm(Vec2 v) {
+  return fmt::format("({:+.1f}, {:+.1f})", printable(v.x * 1e3, 1), printable(v.y * 1e3, 1));
+}
 
 void print_summary(const session::DeviceSessionResult& r) {
   fmt::print("gearshift run: {} with preset {} | {:g} Hz, torque limit {:g} of peak | stability {}",

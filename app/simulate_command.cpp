@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "gearshift/core/text.hpp"
 #include "gearshift/io/command_files.hpp"
 #include "gearshift/io/device_preset.hpp"
 #include "gearshift/io/gearbox_loader.hpp"
@@ -30,7 +31,9 @@ struct SimulateArgs {
   bool force{false};
 };
 
-std::string mm(Vec2 v) { return fmt::format("({:+6.1f}, {:+6.1f})", v.x * 1e3, v.y * 1e3); }
+std::string mm(Vec2 v) {
+  return fmt::format("({:+6.1f}, {:+6.1f})", printable(v.x * 1e3, 1), printable(v.y * 1e3, 1));
+}
 
 // The measured knob path over the shift pattern, looking down on the knob:
 // selection across (left: R side), engagement up (odd gears at the top).
@@ -125,9 +128,10 @@ void print_summary(const session::SimulationResult& r) {
     print_gearbox_summary(r);
   }
   fmt::print(
-      "\n{} ticks, {:.2f} s simulated in {:.3f} s wall ({:.0f}x real time), "
-      "overruns {}, telemetry dropped {}\n",
-      r.ticks, r.sim_time_s, r.wall_time_s, r.realtime_factor, r.overruns, r.telemetry_dropped);
+      "\n{} ticks, {:.2f} s simulated in {:.3f} s wall ({:.0f}x real time), overruns {}, {}\n",
+      r.ticks, r.sim_time_s, r.wall_time_s, r.realtime_factor, r.overruns,
+      r.log_path.empty() ? std::string("no telemetry log")
+                         : fmt::format("telemetry dropped {}", r.telemetry_dropped));
   fmt::print("max knob force {:.1f} N (hand {:.1f} N), final knob {} mm, fault: {}\n",
              r.max_knob_force_n, r.max_operator_force_n, mm(r.final_knob_position_m), r.fault);
   print_checks(r.checks);

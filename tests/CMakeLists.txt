@@ -36,7 +36,9 @@ endfunction()
 # `validation` replays on the simulation session, which starts no thread.
 # The TSan test preset (CMakePresets.json) leaves out, for the same reason,
 # the tests of commands that start no thread in modules that do: the CLI's
-# extract, validate and stability commands.
+# extract, validate and stability commands, and its simulations without a
+# log (every gear with every grip, the co-contracted grip, the telemetry
+# count without a log), whose one thread is the simulation's.
 if(NOT GEARSHIFT_SANITIZE_THREAD)
   add_subdirectory(report)
   add_subdirectory(kinematics)

@@ -764,10 +764,43 @@ TEST(Cli, ValidateBadRecordingIsOneLineErrorNamingTheLine) {
                         "none.csv");
 }
 
+// Without --log nothing drains the telemetry ring; its overflow is not a loss
+// and was reported as thousands of "dropped" samples.
+TEST(Cli, WithoutALogNoTelemetryCountsAsDropped) {
+  // The default scene runs longer than the ring holds (8192 samples).
+  const CliResult json_run = run_cli({"simulate", "--json"});
+  ASSERT_EQ(json_run.status, 0) << json_run.err;
+  const nlohmann::json summary = nlohmann::json::parse(json_run.out);
+  ASSERT_GT(summary.at("ticks").get<int>(), 8192);
+  EXPECT_EQ(summary.at("telemetry_dropped"), 0);
+  const CliResult text_run = run_cli({"simulate"});
+  ASSERT_EQ(text_run.status, 0) << text_run.err;
+  EXPECT_NE(text_run.out.find("overruns 0, no telemetry log\n"), std::string::npos) << text_run.out;
+}
+
+TEST(Cli, AnOutputUnderAFileFailsOnOneLineBeforeTheWork) {
+  const fs::path dir = scratch_dir();
+  const fs::path file = dir / "plain-file";
+  std::ofstream(file) << "not a directory\n";
+  // A recording that would fail when read: the output is refused first, so
+  // the command never gets to it (before, the write failed after the whole
+  // extraction).
+  const fs::path rec = dir / "unreadable-recording.csv";
+  std::ofstream(rec) << "time_s,nonsense\n1,2\n";
+  const fs::path under = file / "out" / "profile.toml";
+  const CliResult r = run_cli({"extract", rec.string(), "--pattern", "c635", "-o", under.string()});
+  expect_one_line_error(r, "-o: cannot write '" + under.string() + "': '" + file.string() +
+                               "' is a regular file, not a directory");
+  EXPECT_FALSE(fs::exists(under));
+}
+
 TEST(Cli, ExtractWritesAProfileThatLoadsAndRenders) {
   const fs::path dir = scratch_dir();
-  const fs::path rec = dir / "rec.csv";
-  const fs::path profile = dir / "extracted.toml";
+  // Both outputs into directories that do not exist yet: the writers make them.
+  fs::remove_all(dir / "recordings");
+  fs::remove_all(dir / "profiles");
+  const fs::path rec = dir / "recordings" / "rec.csv";
+  const fs::path profile = dir / "profiles" / "c514" / "extracted.toml";
   ASSERT_EQ(run_cli({"record", "--model", "c514", "--maneuver", "dynamic:all;crossgate", "-o",
                      rec.string()})
                 .status,

@@ -230,8 +230,17 @@ TEST(GearboxWriter, AFailedWriteLeavesTheOldFileIntact) {
 
 TEST(GearboxWriter, ReportsAnUnwritableDestination) {
   const TempDir dir;
-  const std::string path = dir.file("no-such-dir/profile.toml");
+  std::ofstream(dir.file("plain-file")) << "a file, not a directory\n";
+  const std::string path = dir.file("plain-file/profile.toml");
   EXPECT_THROW(write_gearbox_profile(path, load_gearbox_profile("c635")), InputError);
+}
+
+TEST(GearboxWriter, CreatesTheDirectoriesItsPathNames) {
+  const TempDir dir;
+  const std::string path = dir.file("no-such-dir/nor-this/profile.toml");
+  write_gearbox_profile(path, load_gearbox_profile("c635"));
+  EXPECT_EQ(load_gearbox_profile(path).name, load_gearbox_profile("c635").name);
+  EXPECT_FALSE(std::filesystem::exists(path + ".partial"));
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
-// Small helpers for parsing user text (specs, CSV fields): trimming and
-// splitting into views of the original. Off the tick only (split allocates).
+// Small helpers for user text: trimming and splitting specs and CSV fields
+// into views of the original, and numbers for printing. Off the tick only
+// (split allocates).
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <string_view>
 #include <vector>
@@ -31,6 +33,13 @@ inline std::vector<std::string_view> split(std::string_view text, char separator
     pieces.push_back(text.substr(begin, end - begin));
     begin = end + 1;
   }
+}
+
+// `value` for printing with `decimals` decimals: one that rounds to zero is
+// 0, so that it prints as "+0.00" or "0.00", never "-0.00".
+inline double printable(double value, int decimals) noexcept {
+  const double scale = std::pow(10.0, decimals);
+  return std::round(value * scale) == 0.0 ? 0.0 : value;
 }
 
 }  // namespace gearshift

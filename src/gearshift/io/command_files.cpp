@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "gearshift/core/input_error.hpp"
 #include "gearshift/io/input_file.hpp"
@@ -119,6 +120,7 @@ void CommandFiles::refuse_if_input(const std::string& path, const Output& output
 
 void CommandFiles::check_file(const Output& output, std::size_t index, bool force) const {
   const std::string shown = toml_input::one_line(output.path);
+  check_parent_can_be_made(output);
   // The file itself and the PATH.partial written first.
   refuse_if_input(output.path, output);
   refuse_if_input(output.path + ".partial", output);
@@ -138,6 +140,31 @@ void CommandFiles::check_file(const Output& output, std::size_t index, bool forc
   }
   if (!force && entry_exists(output.path)) {
     throw InputError(output.option, fmt::format("'{}' exists: pass --force to replace it", shown));
+  }
+}
+
+void CommandFiles::check_parent_can_be_made(const Output& output) const {
+  // The writers create missing directories (io/partial_file.hpp): a path
+  // whose nearest existing ancestor is no writable directory fails now, not
+  // after the command's work.
+  fs::path ancestor = fs::path(output.path).parent_path();
+  std::error_code error;
+  while (!ancestor.empty() && !fs::exists(ancestor, error)) {
+    ancestor = ancestor.parent_path();
+  }
+  if (ancestor.empty()) {
+    ancestor = ".";
+  }
+  const FileIdentity id = identify(ancestor.string());
+  const std::string shown = toml_input::one_line(output.path);
+  if (!S_ISDIR(id.mode)) {
+    throw InputError(output.option, fmt::format("cannot write '{}': '{}' is {}, not a directory",
+                                                shown, toml_input::one_line(ancestor.string()),
+                                                describe_file_type(id.mode)));
+  }
+  if (::access(ancestor.c_str(), W_OK | X_OK) != 0) {
+    throw InputError(output.option, fmt::format("cannot write '{}': directory '{}' is not writable",
+                                                shown, toml_input::one_line(ancestor.string())));
   }
 }
 

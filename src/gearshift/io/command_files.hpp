@@ -49,6 +49,7 @@ class CommandFiles {
     bool directory{false};
     std::vector<std::string> own_files;
   };
+  void check_parent_can_be_made(const Output& output) const;
   void check_file(const Output& output, std::size_t index, bool force) const;
   void check_directory(const Output& output, bool force) const;
   void refuse_if_input(const std::string& path, const Output& output) const;

@@ -1,6 +1,8 @@
 #include "gearshift/io/partial_file.hpp"
 
 #include <cerrno>
+#include <filesystem>
+#include <system_error>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -8,6 +10,11 @@
 namespace gearshift::io {
 
 std::FILE* create_partial_file(const std::string& partial_path) {
+  const std::filesystem::path parent = std::filesystem::path(partial_path).parent_path();
+  if (!parent.empty()) {
+    std::error_code ignored;  // open() below fails with its own errno if this did not work
+    std::filesystem::create_directories(parent, ignored);
+  }
   if (::unlink(partial_path.c_str()) != 0 && errno != ENOENT) {
     return nullptr;
   }

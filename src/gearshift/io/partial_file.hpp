@@ -3,6 +3,9 @@
 // symbolic link someone put there) is removed first, and the file is then
 // created new (O_CREAT | O_EXCL, which never follows a link), so that the
 // write cannot land in a file elsewhere through a link, as root least of all.
+// Missing directories above it are created first (an output like
+// out/run/profile.toml needs no mkdir; io::CommandFiles checks beforehand
+// that they can be).
 #pragma once
 
 #include <cstdio>

@@ -755,7 +755,8 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   result.realtime_factor = stats.wall_time_s > 0.0 ? result.sim_time_s / stats.wall_time_s : 0.0;
   result.overruns = stats.overruns;
   result.missed_deadlines = stats.missed_deadlines;
-  result.telemetry_dropped = counters.telemetry_dropped;
+  // Without a log nothing drains the telemetry ring: its overflow is no loss.
+  result.telemetry_dropped = logger ? counters.telemetry_dropped : 0;
   result.max_knob_force_n = counters.max_commanded_force_n;
   result.max_operator_force_n = hook.max_operator_force_n;
   result.final_knob_position_m = counters.last_knob_position_m;

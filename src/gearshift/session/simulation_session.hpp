@@ -363,7 +363,7 @@ struct SimulationResult {
   // obtained of its real-time settings.
   control::CycleTimingSummary timing{};
   realtime::RealtimeReport realtime_report{};
-  std::uint64_t telemetry_dropped{0};
+  std::uint64_t telemetry_dropped{0};  // samples the log lost (0 without a log)
   std::uint64_t samples_logged{0};
   double max_knob_force_n{0.0};      // largest commanded knob force
   double max_operator_force_n{0.0};  // largest force of the hand on the knob
