@@ -1,10 +1,12 @@
 // Small helpers for user text: trimming and splitting specs and CSV fields
-// into views of the original, and numbers for printing. Off the tick only
+// into views of the original, messages kept on one line, and numbers for
+// printing. Off the tick only
 // (split allocates).
 #pragma once
 
 #include <cmath>
 #include <cstddef>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -33,6 +35,18 @@ inline std::vector<std::string_view> split(std::string_view text, char separator
     pieces.push_back(text.substr(begin, end - begin));
     begin = end + 1;
   }
+}
+
+// Keeps every message or comment line on one line: control characters from
+// user text (a quoted value, a parser message, a command line) become spaces.
+inline std::string one_line(std::string_view text) {
+  std::string out(text);
+  for (char& c : out) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      c = ' ';
+    }
+  }
+  return out;
 }
 
 // `value` for printing with `decimals` decimals: one that rounds to zero is

@@ -1,6 +1,5 @@
 #include "gearshift/io/csv_logger.hpp"
 
-#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <charconv>
@@ -11,6 +10,7 @@
 #include <utility>
 
 #include "gearshift/core/input_error.hpp"
+#include "gearshift/core/text.hpp"
 #include "gearshift/io/partial_file.hpp"
 
 namespace gearshift::io {
@@ -94,11 +94,6 @@ CsvTelemetryLogger::CsvTelemetryLogger(
   // setvbuf may only fail for bad arguments; the default buffer is still correct then.
   static_cast<void>(std::setvbuf(file_, file_buffer_.data(), _IOFBF, file_buffer_.size()));
 
-  const auto one_line = [](std::string text) {
-    std::replace_if(
-        text.begin(), text.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
-    return text;
-  };
   std::string preamble;
   for (const auto& [key, value] : metadata) {
     preamble += "# " + one_line(key) + ": " + one_line(value) + "\n";

@@ -20,7 +20,8 @@
 
 namespace gearshift::io {
 
-// "key: value" pairs, in order; a line break in a value is written as a space.
+// "key: value" pairs, in order; a control character (a line break, a tab) in
+// a key or a value is written as a space.
 using LogMetadata = std::vector<std::pair<std::string, std::string>>;
 
 class CsvTelemetryLogger {

@@ -28,23 +28,14 @@
 #include <toml++/toml.h>
 
 #include "gearshift/core/input_error.hpp"
+#include "gearshift/core/text.hpp"
 #include "gearshift/core/value_range.hpp"
 #include "gearshift/io/embedded_presets.hpp"
 #include "gearshift/io/input_file.hpp"
 
 namespace gearshift::io::toml_input {
 
-// Keeps every message on one line: control characters from user text (a
-// quoted value, a parser message) become spaces.
-inline std::string one_line(std::string_view text) {
-  std::string out(text);
-  for (char& c : out) {
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
-      c = ' ';
-    }
-  }
-  return out;
-}
+using gearshift::one_line;
 
 inline std::string in_quotes(std::string_view text) { return "\"" + one_line(text) + "\""; }
 

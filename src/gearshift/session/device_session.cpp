@@ -109,18 +109,16 @@ SimulationOptions control_options(const DeviceSessionOptions& options) {
   return out;
 }
 
-// A bus session's provenance: the session's, with the bus and the torque
-// limit, and without the simulated hand (a person holds the knob).
+// A bus session's provenance: the session's, on the bus cycle's wall clock
+// and without a simulated hand (a person holds the knob), with the bus and
+// the torque limit.
 io::LogMetadata device_session_provenance(const DeviceSessionOptions& options,
                                           const SimulationOptions& control,
                                           const sim::LeverModel& model, double rate_hz,
                                           const gearbox::GearboxProfile& profile) {
   SimulationOptions on_the_bus = control;
-  on_the_bus.realtime = true;  // the bus cycle's wall clock
-  io::LogMetadata lines = log_provenance(on_the_bus, model, rate_hz, &profile, {});
-  std::erase_if(lines, [](const auto& line) {
-    return line.first == "grip" || line.first == "seed" || line.first == "maneuver";
-  });
+  on_the_bus.realtime = true;
+  io::LogMetadata lines = log_provenance(on_the_bus, model, rate_hz, &profile, nullptr);
   lines.emplace_back("bus", options.device);
   lines.emplace_back("torque_limit",
                      fmt::format("{:g} of the preset's peak torque", options.torque_limit));

@@ -594,9 +594,25 @@ void check_communication_timeout(double timeout_s, double rate_hz) {
   }
 }
 
+namespace {
+
+std::string describe_spring_wall(const render::SpringWallParams& p) {
+  std::string text = fmt::format("spring-wall scene (no gearbox): spring {:g} N/m, {:g} N s/m",
+                                 p.spring_n_per_m, p.spring_damping_n_s_per_m);
+  if (p.wall_enabled) {
+    text +=
+        fmt::format("; wall {:g} N/m, {:g} N s/m at {:g} mm along the {} axis",
+                    p.wall_stiffness_n_per_m, p.wall_damping_n_s_per_m, p.wall_position_m * 1000.0,
+                    p.wall_on_engagement_axis ? "engagement" : "selection");
+  }
+  return text;
+}
+
+}  // namespace
+
 io::LogMetadata log_provenance(const SimulationOptions& options, const sim::LeverModel& model,
                                double rate_hz, const gearbox::GearboxProfile* profile,
-                               const std::vector<std::string>& maneuver) {
+                               const std::vector<std::string>* maneuver) {
   io::LogMetadata lines;
   lines.emplace_back("gearshift", GEARSHIFT_VERSION);
   if (!options.command_line.empty()) {
@@ -606,15 +622,16 @@ io::LogMetadata log_provenance(const SimulationOptions& options, const sim::Leve
   lines.emplace_back("device_description", model.description);
   if (profile != nullptr) {
     // A file as an absolute path, so that `gearshift report` finds it from
-    // any directory; a shipped profile by its name.
-    const bool is_file =
-        std::filesystem::exists(options.gearbox) && !std::filesystem::is_directory(options.gearbox);
-    lines.emplace_back(
-        "gearbox", is_file ? std::filesystem::absolute(options.gearbox).string() : options.gearbox);
+    // any directory; a shipped profile by its name. The loader names a
+    // profile it read from a file by the path it was given.
+    const bool from_file = profile->origin == options.gearbox;
+    lines.emplace_back("gearbox", from_file ? std::filesystem::absolute(options.gearbox).string()
+                                            : options.gearbox);
     lines.emplace_back("gearbox_name", profile->name);
     lines.emplace_back("gearbox_fingerprint", io::gearbox_profile_fingerprint(*profile));
   } else {
-    lines.emplace_back("renderer", "spring-wall demo (no gearbox)");
+    lines.emplace_back(
+        "renderer", describe_spring_wall(options.spring_wall.value_or(default_renderer_params())));
   }
   const bool renders_gearbox = profile != nullptr;
   lines.emplace_back("selection_method",
@@ -625,13 +642,15 @@ io::LogMetadata log_provenance(const SimulationOptions& options, const sim::Leve
   lines.emplace_back("ripple_compensation", options.ripple_compensation);
   lines.emplace_back("rate_hz", fmt::format("{:g}", rate_hz));
   lines.emplace_back("clock", options.realtime ? "wall clock (real time)" : "simulated");
-  lines.emplace_back("grip", options.grip);
-  lines.emplace_back("seed", std::to_string(options.seed));
-  std::string steps;
-  for (const std::string& step : maneuver) {
-    steps += (steps.empty() ? "" : "; ") + step;
+  if (maneuver != nullptr) {
+    lines.emplace_back("grip", options.grip);
+    lines.emplace_back("seed", std::to_string(options.seed));
+    std::string steps;
+    for (const std::string& step : *maneuver) {
+      steps += (steps.empty() ? "" : "; ") + step;
+    }
+    lines.emplace_back("maneuver", steps);
   }
-  lines.emplace_back("maneuver", steps);
   return lines;
 }
 
@@ -700,7 +719,7 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   if (!options.log_path.empty()) {
     logger = std::make_unique<io::CsvTelemetryLogger>(
         options.log_path, rig.telemetry(),
-        log_provenance(options, model, rate_hz, profile ? &*profile : nullptr, result.maneuver));
+        log_provenance(options, model, rate_hz, profile ? &*profile : nullptr, &result.maneuver));
   }
 
   const auto path_stride =

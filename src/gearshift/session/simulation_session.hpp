@@ -393,12 +393,13 @@ SimulationResult run_simulation(const SimulationOptions& options,
 // The telemetry log's provenance lines (io::CsvTelemetryLogger writes them
 // as "# key: value" before the header; docs/telemetry.md): gearshift's
 // version, the command line, the device, the gearbox (as given, a file as an
-// absolute path, with its name and io::gearbox_profile_fingerprint), the
-// stability method of each axis, the estimator, the ripple compensation, the
-// rate, the grip, the seed and the maneuver.
+// absolute path, with its name and io::gearbox_profile_fingerprint; without
+// one, the spring-wall scene's spring and wall), the stability method of each
+// axis, the estimator, the ripple compensation, the rate and the clock; and
+// with a simulated operator (`maneuver` not null) its grip, seed and maneuver.
 io::LogMetadata log_provenance(const SimulationOptions& options, const sim::LeverModel& model,
                                double rate_hz, const gearbox::GearboxProfile* profile,
-                               const std::vector<std::string>& maneuver);
+                               const std::vector<std::string>* maneuver);
 
 nlohmann::json to_json(const SimulationResult& result);
 nlohmann::json to_json(const SessionChecks& checks);

@@ -125,23 +125,6 @@ struct BranchStatistics {
   }
 };
 
-// A wall experiment's log says what the wall was: the session's provenance
-// with the spring-wall renderer replaced by the wall.
-io::LogMetadata wall_provenance(const SimulationOptions& sim_options, const sim::LeverModel& model,
-                                double rate_hz, const WallExperimentOptions& options) {
-  io::LogMetadata lines =
-      log_provenance(sim_options, model, rate_hz, nullptr, sim_options.maneuver);
-  for (auto& [key, value] : lines) {
-    if (key == "renderer") {
-      value = fmt::format(
-          "wall experiment: a wall of {:g} N/m and {:g} N s/m at {:g} mm along "
-          "the engagement axis",
-          options.stiffness_n_per_m, options.damping_n_s_per_m, kWallPositionM * 1000.0);
-    }
-  }
-  return lines;
-}
-
 WallExperimentResult run_wall(const WallExperimentOptions& options, bool dither,
                               std::vector<ContactSample>* contact) {
   validate(options);
@@ -224,7 +207,8 @@ WallExperimentResult run_wall(const WallExperimentOptions& options, bool dither,
   std::unique_ptr<io::CsvTelemetryLogger> logger;
   if (!options.log_path.empty()) {
     logger = std::make_unique<io::CsvTelemetryLogger>(
-        options.log_path, rig.telemetry(), wall_provenance(sim_options, model, rate_hz, options),
+        options.log_path, rig.telemetry(),
+        log_provenance(sim_options, model, rate_hz, nullptr, &sim_options.maneuver),
         [&branches](const control::TelemetrySample& sample) { branches(sample); });
   }
 
