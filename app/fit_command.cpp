@@ -15,17 +15,12 @@
 
 #include "commands.hpp"
 #include "gearshift/core/input_error.hpp"
-#include "gearshift/core/statistics.hpp"
-#include "gearshift/fit/monotone_cubic_fit.hpp"
+#include "gearshift/fit/curve_fit.hpp"
 #include "gearshift/fit/piecewise_linear_fit.hpp"
-#include "gearshift/fit/segment_count.hpp"
 #include "gearshift/io/csv_table.hpp"
 
 namespace gearshift::app {
 namespace {
-
-// Largest segment count the command accepts (the programme costs O(K C^2)).
-constexpr std::size_t kMaxSegments = 100;
 
 struct FitArgs {
   std::string file;
@@ -35,16 +30,6 @@ struct FitArgs {
   double min_length{0.0};
   std::string shape{"linear"};
   bool json{false};
-};
-
-// One fitted curve, whichever the shape.
-struct FitRow {
-  std::size_t segments{0};
-  double sse{0.0};
-  double sse_start{0.0};  // before polish (linear) or with the linear knots (cubic)
-  double criterion{0.0};
-  std::vector<double> knots_x;
-  std::vector<double> knots_y;
 };
 
 bool parse_count(const std::string& text, std::size_t& value) {
@@ -61,7 +46,7 @@ void parse_segments(const std::string& text, fit::FitOptions& options) {
   const auto fail = [&text]() {
     throw InputError("--segments", fmt::format("expected A..B or N with 1 <= A <= B <= {} "
                                                "(e.g. 1..12), got '{}'",
-                                               kMaxSegments, text));
+                                               fit::kMaxCurveFitSegments, text));
   };
   std::size_t low = 0;
   std::size_t high = 0;
@@ -74,14 +59,14 @@ void parse_segments(const std::string& text, fit::FitOptions& options) {
   } else if (!parse_count(text.substr(0, dots), low) || !parse_count(text.substr(dots + 2), high)) {
     fail();
   }
-  if (low < 1 || high < low || high > kMaxSegments) {
+  if (low < 1 || high < low || high > fit::kMaxCurveFitSegments) {
     fail();
   }
   options.min_segments = low;
   options.max_segments = high;
 }
 
-std::string knot_list(const FitRow& row) {
+std::string knot_list(const fit::CurveFitRow& row) {
   std::string text;
   for (std::size_t k = 0; k < row.knots_x.size(); ++k) {
     text += fmt::format("{}({:.6g}, {:.6g})", k == 0 ? "" : " ", row.knots_x[k], row.knots_y[k]);
@@ -108,31 +93,13 @@ int run_fit(const FitArgs& args) {
     throw InputError(args.file,
                      fmt::format("{} data row(s): expected at least 2 to fit", x.size()));
   }
-  const double y_scale = population_deviation(y);
-
-  std::vector<FitRow> rows;
-  std::size_t chosen = 0;
-  double noise_sigma = 0.0;
-  if (args.shape == "linear") {
-    const fit::FitResult result = fit::fit_piecewise_linear(x, y, options, &g_stop_requested);
-    for (const fit::PiecewiseLinearFit& f : result.fits) {
-      rows.push_back({f.segments, f.sse, f.sse_before_polish, 0.0, f.knots_x, f.knots_y});
-    }
-    chosen = result.chosen;
-    noise_sigma = result.noise_sigma;
-  } else {
-    const fit::MonotoneCubicResult result =
-        fit::fit_monotone_cubic(x, y, options, &g_stop_requested);
-    for (const fit::MonotoneCubicFit& f : result.fits) {
-      rows.push_back({f.segments, f.sse, f.sse_linear_knots, 0.0, f.knots_x, f.knots_y});
-    }
-    chosen = result.chosen;
-    noise_sigma = result.noise_sigma;
-  }
-  for (FitRow& row : rows) {
-    row.criterion =
-        fit::segment_count_criterion(row.sse, row.segments, x.size(), noise_sigma, y_scale);
-  }
+  const fit::CurveFit result = fit::fit_curve(
+      x, y, options,
+      args.shape == "linear" ? fit::CurveShape::Linear : fit::CurveShape::MonotoneCubic,
+      &g_stop_requested);
+  const std::vector<fit::CurveFitRow>& rows = result.fits;
+  const std::size_t chosen = result.chosen;
+  const double noise_sigma = result.noise_sigma;
 
   if (args.json) {
     nlohmann::json out;
@@ -145,7 +112,7 @@ int run_fit(const FitArgs& args) {
     out["noise_sigma"] = noise_sigma;
     out["chosen_segments"] = rows[chosen].segments;
     nlohmann::json fits = nlohmann::json::array();
-    for (const FitRow& row : rows) {
+    for (const fit::CurveFitRow& row : rows) {
       nlohmann::json f;
       f["segments"] = row.segments;
       f["sse"] = row.sse;
@@ -170,7 +137,7 @@ int run_fit(const FitArgs& args) {
       noise_sigma, args.min_length);
   fmt::print("    {:>8} {:>14} {:>12}  {}\n", "segments", "sse", "criterion", "knots (x, y)");
   for (std::size_t i = 0; i < rows.size(); ++i) {
-    const FitRow& row = rows[i];
+    const fit::CurveFitRow& row = rows[i];
     fmt::print("  {} {:>8} {:>14.6g} {:>12.6g}  {}\n", i == chosen ? '*' : ' ', row.segments,
                row.sse, row.criterion, knot_list(row));
   }

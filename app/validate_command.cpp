@@ -214,17 +214,7 @@ void add_validate_command(CLI::App& parent, Action& action) {
           *v.report.worst_travel_rms_percent > args->max_travel_rms_percent;
       const bool exceeded = exceeded_time || exceeded_travel;
       if (args->json) {
-        nlohmann::json j = validation::to_json(v.report);
-        j["replay"] = {{"device", v.replay.device},
-                       {"control_rate_hz", v.replay.control_rate_hz},
-                       {"stability", v.replay.stability},
-                       {"grip", v.replay.grip},
-                       {"seed", v.replay.seed},
-                       {"fault", v.replay.fault},
-                       {"violations", v.replay.violations.total()},
-                       {"gears_reached", v.replay.gears_reached},
-                       {"rms_tracking_error_m", v.replay.rms_tracking_error_m},
-                       {"max_tracking_error_m", v.replay.max_tracking_error_m}};
+        nlohmann::json j = validation::to_json(v);
         j["max_rms_percent"] = has_limit ? nlohmann::json(args->max_rms_percent) : nullptr;
         j["max_travel_rms_percent"] =
             has_travel_limit ? nlohmann::json(args->max_travel_rms_percent) : nullptr;
@@ -241,18 +231,8 @@ void add_validate_command(CLI::App& parent, Action& action) {
                      exceeded_travel ? "EXCEEDED" : "ok");
         }
       }
-      if (v.replay.fault != "none") {
-        std::fprintf(stderr, "gearshift: warning: the replay ended in a latched fault (%s)\n",
-                     v.replay.fault.c_str());
-      }
-      if (const std::string other = validation::another_gearbox_warning(v.report); !other.empty()) {
-        std::fprintf(stderr, "gearshift: warning: %s\n", other.c_str());
-      }
-      if (!v.report.worst_rms_percent) {
-        std::fprintf(stderr,
-                     "gearshift: warning: %s: no engagement of any gear of %s found (the knob "
-                     "never left the neutral lane in a plane with a gear)\n",
-                     args->recording.c_str(), profile.name.c_str());
+      for (const std::string& warning : validation::validation_warnings(v, profile)) {
+        std::fprintf(stderr, "gearshift: warning: %s\n", warning.c_str());
       }
       std::fflush(stdout);
       return exceeded ? kExitFault : kExitOk;

@@ -75,7 +75,8 @@ add_subdirectory(rig)
 
 file(GLOB GEARSHIFT_EXTRACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/extract/*.cpp)
 add_library(gearshift_extract STATIC ${GEARSHIFT_EXTRACT_SOURCES})
-target_link_libraries(gearshift_extract PUBLIC gearshift_fit gearshift_io fmt::fmt)
+target_link_libraries(gearshift_extract PUBLIC gearshift_fit gearshift_io fmt::fmt
+  nlohmann_json::nlohmann_json)
 
 # The dashboard: its own HTTP server (serve/http_server.hpp) and the page it
 # serves, embedded from web/dashboard/.

@@ -29,6 +29,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "gearshift/core/progress.hpp"
 #include "gearshift/extract/segmentation.hpp"
 #include "gearshift/gearbox/gearbox_profile.hpp"
@@ -158,5 +160,9 @@ ExtractionResult extract_profile(const std::vector<io::Recording>& recordings,
                                  const ExtractionOptions& options = {},
                                  const ProgressCallback& progress = {},
                                  const std::atomic<bool>* stop = nullptr);
+
+// The result as `gearshift extract --json` prints it (docs/extraction.md):
+// the planes, the gears with every repetition, the crossgate and the warnings.
+nlohmann::json to_json(const ExtractionResult& result);
 
 }  // namespace gearshift::extract

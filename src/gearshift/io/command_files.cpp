@@ -139,7 +139,8 @@ void CommandFiles::check_file(const Output& output, std::size_t index, bool forc
     }
   }
   if (!force && entry_exists(output.path)) {
-    throw InputError(output.option, fmt::format("'{}' exists: pass --force to replace it", shown));
+    throw InputError(output.option,
+                     fmt::format("'{}' exists: pass {} to replace it", shown, force_option_));
   }
 }
 
@@ -214,9 +215,9 @@ void CommandFiles::check_directory(const Output& output, bool force) const {
   }
   if (!force && !empty) {
     throw InputError(output.option,
-                     fmt::format("'{}' exists and is not empty: pass --force to replace this "
+                     fmt::format("'{}' exists and is not empty: pass {} to replace this "
                                  "command's files in it (nothing else there is touched)",
-                                 shown));
+                                 shown, force_option_));
   }
 }
 

@@ -15,12 +15,18 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace gearshift::io {
 
 class CommandFiles {
  public:
+  // `force_option` is how the refusals tell the user to replace a file:
+  // the CLI's "--force", the Python bindings' "force=True".
+  explicit CommandFiles(std::string force_option = "--force")
+      : force_option_(std::move(force_option)) {}
+
   // A file the command reads.
   void input(const std::string& path);
   // An input given as a built-in name or a path (device presets, gearbox
@@ -54,6 +60,7 @@ class CommandFiles {
   void check_directory(const Output& output, bool force) const;
   void refuse_if_input(const std::string& path, const Output& output) const;
 
+  std::string force_option_;
   std::vector<std::string> inputs_;
   std::vector<Output> outputs_;
 };

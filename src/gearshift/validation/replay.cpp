@@ -683,4 +683,42 @@ nlohmann::json to_json(const ValidationReport& r) {
       {"metrics_within_threshold", r.metrics_within_threshold}};
 }
 
+nlohmann::json to_json(const ReplayResult& replay) {
+  return {{"device", replay.device},
+          {"control_rate_hz", replay.control_rate_hz},
+          {"stability", replay.stability},
+          {"grip", replay.grip},
+          {"seed", replay.seed},
+          {"fault", replay.fault},
+          {"violations", replay.violations.total()},
+          {"gears_reached", replay.gears_reached},
+          {"rms_tracking_error_m", replay.rms_tracking_error_m},
+          {"max_tracking_error_m", replay.max_tracking_error_m}};
+}
+
+nlohmann::json to_json(const Validation& validation) {
+  nlohmann::json out = to_json(validation.report);
+  out["replay"] = to_json(validation.replay);
+  return out;
+}
+
+std::vector<std::string> validation_warnings(const Validation& validation,
+                                             const gearbox::GearboxProfile& profile) {
+  std::vector<std::string> warnings;
+  if (validation.replay.fault != "none") {
+    warnings.push_back(
+        fmt::format("the replay ended in a latched fault ({})", validation.replay.fault));
+  }
+  if (std::string other = another_gearbox_warning(validation.report); !other.empty()) {
+    warnings.push_back(std::move(other));
+  }
+  if (!validation.report.worst_rms_percent) {
+    warnings.push_back(fmt::format(
+        "{}: no engagement of any gear of {} found (the knob never left the neutral lane in a "
+        "plane with a gear)",
+        validation.report.recording, profile.name));
+  }
+  return warnings;
+}
+
 }  // namespace gearshift::validation

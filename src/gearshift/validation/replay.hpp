@@ -279,6 +279,17 @@ Validation validate_profile(const gearbox::GearboxProfile& profile, const io::Re
                             const std::atomic<bool>* stop = nullptr);
 
 nlohmann::json to_json(const ValidationReport& report);
+// The replay's figures (device, rate, method, grip, seed, fault, violations,
+// gears reached, tracking error), as `validate --json` prints them.
+nlohmann::json to_json(const ReplayResult& replay);
+// The report with its replay under "replay": `validate --json`'s object
+// (the CLI adds its limits).
+nlohmann::json to_json(const Validation& validation);
+// The warnings `validate` prints after its report, one line each: a replay
+// that ended in a latched fault, a recording that looks like another
+// gearbox's (another_gearbox_warning), and one with no engagement.
+std::vector<std::string> validation_warnings(const Validation& validation,
+                                             const gearbox::GearboxProfile& profile);
 nlohmann::json to_json(const GearMetrics& metrics);
 nlohmann::json to_json(const CrossgateMetrics& metrics);
 
