@@ -1,5 +1,16 @@
 include(GoogleTest)
 
+# In the sanitizer trees the test code itself compiles at -O0, the library it
+# tests keeping its -O1: the test sources were two thirds of those trees'
+# compile time and -O0 nearly halves it (serve's batch: 19.7 s at -O1, 10.9 s
+# at -O0; make test's CI budget), while the instrumented library under test,
+# where the work is, runs as before.
+function(gearshift_test_code_options target)
+  if(GEARSHIFT_SANITIZE OR GEARSHIFT_SANITIZE_THREAD)
+    target_compile_options(${target} PRIVATE -O0)
+  endif()
+endfunction()
+
 # gearshift_test(<target> SOURCES <files...> LIBS <libs...> [WHOLE])
 # Every GoogleTest test becomes a ctest test of its own (one process each),
 # unless WHOLE: then the executable is one ctest test, so that a suite's
@@ -16,6 +27,7 @@ function(gearshift_test target)
                                              UNITY_BUILD_BATCH_SIZE 8)
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gmock GTest::gtest_main)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  gearshift_test_code_options(${target})
   if(ARG_WHOLE)
     add_test(NAME ${target} COMMAND ${target})
     # Long: start it first, beside the many short ones.

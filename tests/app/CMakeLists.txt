@@ -19,6 +19,7 @@ if(NOT GEARSHIFT_SANITIZE_THREAD)
   target_link_libraries(gearshift_rig_session_tests PRIVATE gearshift_io
     nlohmann_json::nlohmann_json GTest::gmock GTest::gtest_main)
   target_include_directories(gearshift_rig_session_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  gearshift_test_code_options(gearshift_rig_session_tests)
   add_dependencies(gearshift_rig_session_tests gearshift)
   target_compile_definitions(gearshift_rig_session_tests PRIVATE
     GEARSHIFT_CLI_PATH="$<TARGET_FILE:gearshift>")

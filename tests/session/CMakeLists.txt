@@ -16,5 +16,6 @@ add_executable(gearshift_bus_session_tests bus_session_test.cpp)
 target_link_libraries(gearshift_bus_session_tests PRIVATE gearshift_session gearshift_rig
   GTest::gmock GTest::gtest_main)
 target_include_directories(gearshift_bus_session_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+gearshift_test_code_options(gearshift_bus_session_tests)
 gtest_discover_tests(gearshift_bus_session_tests DISCOVERY_TIMEOUT 120
   PROPERTIES ENVIRONMENT "GEARSHIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR}" RUN_SERIAL TRUE)
