@@ -32,6 +32,15 @@ option(GEARSHIFT_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 # not batched.
 option(GEARSHIFT_UNITY_BUILD "Batch the CLI's and the tests' sources into fewer translation units" ON)
 option(GEARSHIFT_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+# The Python module (python/, docs/python.md): needs pybind11-dev and
+# python3-dev (scripts/install-deps.sh). Not in the sanitizer trees: a module
+# loaded by an uninstrumented python3 cannot carry ASan or TSan.
+if(PROJECT_IS_TOP_LEVEL AND NOT GEARSHIFT_SANITIZE AND NOT GEARSHIFT_SANITIZE_THREAD)
+  set(GEARSHIFT_PYTHON_DEFAULT ON)
+else()
+  set(GEARSHIFT_PYTHON_DEFAULT OFF)
+endif()
+option(GEARSHIFT_BUILD_PYTHON "Build the Python module" ${GEARSHIFT_PYTHON_DEFAULT})
 
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
@@ -98,6 +107,9 @@ include(EmbedFiles)
 add_subdirectory(src/gearshift)
 if(GEARSHIFT_BUILD_CLI)
   add_subdirectory(app)
+endif()
+if(GEARSHIFT_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 if(GEARSHIFT_BUILD_TESTS AND NOT GEARSHIFT_BUILD_CLI)

@@ -15,11 +15,11 @@ build: deps
 	@cmake --preset release >/dev/null
 	@cmake --build --preset release -j $(JOBS)
 
-# The CLI and the benchmarks only (what `make demo` and `make test` need of
-# the optimized tree; `make build` adds the optimized tests).
+# The CLI, the Python module and the benchmarks only (what `make demo` and
+# `make test` need of the optimized tree; `make build` adds the optimized tests).
 build-cli: deps
 	@cmake --preset release >/dev/null
-	@cmake --build --preset release -j $(JOBS) --target gearshift gearshift_bench
+	@cmake --build --preset release -j $(JOBS) --target gearshift gearshift_python gearshift_bench
 
 debug: deps
 	@cmake --preset debug >/dev/null
@@ -54,8 +54,16 @@ check-format:
 # AddressSanitizer + UBSan and again under ThreadSanitizer. The optimized
 # tests (the randomized ones at their full counts) are `make test-release`.
 # Between them, a program of another project built against the installed
-# library (make test-consumer).
-test: check-format lint build-cli test-consumer test-asan test-tsan
+# library (make test-consumer) and the Python bindings' tests (make test-python).
+test: check-format lint build-cli test-consumer test-python test-asan test-tsan
+
+# The Python bindings (docs/python.md): pytest on tests/python with the
+# optimized tree's module, compared with its CLI.
+.PHONY: test-python
+test-python: build-cli
+	@GEARSHIFT_SOURCE_DIR=$(CURDIR) GEARSHIFT_CLI=$(CURDIR)/$(GEARSHIFT) \
+	  PYTHONPATH=$(CURDIR)/build/python PYTHONDONTWRITEBYTECODE=1 \
+	  /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/python
 
 # gearshift installed into a temporary prefix and used by another project:
 # find_package, pkg-config and add_subdirectory (scripts/test-consumer.sh).

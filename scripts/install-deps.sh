@@ -27,6 +27,10 @@ packages=(
   libcpp-httplib-dev
   python3-numpy
   python3-matplotlib
+  # The Python module (python/, docs/python.md) and its tests.
+  pybind11-dev
+  python3-dev
+  python3-pytest
   chromium
 )
 

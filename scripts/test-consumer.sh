@@ -5,7 +5,9 @@
 #      its own strict flags (-Wold-style-cast as an error) and release flags,
 #      and run (a short session on the simulated lever);
 #   3. the same program built with pkg-config's flags alone, and run;
-#   4. gearshift as a subproject (add_subdirectory) of that project,
+#   4. the installed Python module imported from the prefix alone, and used
+#      (a profile loaded, a curve fitted);
+#   5. gearshift as a subproject (add_subdirectory) of that project,
 #      configured only: it must leave the parent's release flags alone and
 #      define neither the CLI nor the tests.
 # Usage: scripts/test-consumer.sh [BUILD_DIR]   (default: build)
@@ -27,6 +29,20 @@ cmake -S "$root/tests/consumer" -B "$work/find-package" -G Ninja -DCMAKE_BUILD_T
   "-DCMAKE_CXX_FLAGS_RELEASE=$release_flags" -DCMAKE_PREFIX_PATH="$prefix" >/dev/null
 cmake --build "$work/find-package" >/dev/null
 "$work/find-package/consumer"
+
+python_dir=$(find "$prefix/lib" -path '*/dist-packages/gearshift*.so' -printf '%h\n' | head -n 1)
+[[ -n $python_dir ]] || { echo "test-consumer: the install tree lacks the Python module" >&2; exit 1; }
+(cd "$work" && PYTHONPATH=$python_dir PYTHONDONTWRITEBYTECODE=1 /usr/bin/python3 - "$prefix" <<'PY'
+import sys
+import gearshift
+assert gearshift.__file__.startswith(sys.argv[1]), gearshift.__file__
+box = gearshift.load_gearbox("c635")
+fit = gearshift.fit([0.0, 1.0, 2.0, 3.0], [0.0, 1.0, 2.0, 1.0], segments=2)
+assert fit["chosen_segments"] == 2 and abs(fit["fits"][0]["sse"]) < 1e-18, fit
+print(f"test-consumer: python: gearshift {gearshift.__version__} from the prefix, {box.name} with "
+      f"{len(box.gears)} gears")
+PY
+)
 
 PKG_CONFIG_PATH=$prefix/lib/pkgconfig
 export PKG_CONFIG_PATH
@@ -54,4 +70,4 @@ for entry in json.load(open(sys.argv[1])):
 else:
     sys.exit("test-consumer: the subproject build has no consumer main.cpp")
 PY
-echo "test-consumer: find_package, pkg-config and add_subdirectory consumers pass"
+echo "test-consumer: find_package, pkg-config, Python and add_subdirectory consumers pass"
