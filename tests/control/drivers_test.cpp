@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -57,9 +58,14 @@ TEST_F(DriverFixture, SimulatedTimeRunsExactCyclesAtExactTimes) {
   EXPECT_EQ(stats.overruns, 0U);
   EXPECT_DOUBLE_EQ(stats.sim_time_s, 0.25);
   ASSERT_EQ(hook.times_s.size(), 250U);
+  // Cycle i at 1 kHz is the double nearest i ms, the one the decimal text
+  // "0.009" reads back to: a log prints 0.009, not 0.009000000000000001
+  // (what i * 0.001 gives; 0.001 is not exact).
   for (std::size_t i = 0; i < hook.times_s.size(); ++i) {
-    EXPECT_EQ(hook.times_s[i], static_cast<double>(i) * 0.001);
+    const std::string digits = std::to_string(i);  // i < 1000: "0.009", "0.013", "0.249"
+    EXPECT_EQ(hook.times_s[i], std::stod("0." + std::string(3 - digits.size(), '0') + digits));
   }
+  EXPECT_EQ(hook.times_s[9], 0.009);
   EXPECT_EQ(loop.counters().ticks, 250U);
 }
 

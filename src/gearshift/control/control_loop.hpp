@@ -177,6 +177,7 @@ class ControlLoop {
   // hook publishing a live frame).
   const TelemetrySample& last_sample() const noexcept { return last_sample_; }
   double period_s() const noexcept { return period_s_; }
+  double rate_hz() const noexcept { return config_.rate_hz; }
   const kinematics::SphericalLever& lever() const noexcept { return lever_; }
   const render::Renderer& renderer() const noexcept { return *renderer_; }
   // For the ticking thread (or while no thread ticks).

@@ -23,15 +23,17 @@ RunStats run_simulated_time(ControlLoop& loop, std::uint64_t cycles, CycleHook* 
                             const std::atomic<bool>* stop) {
   RunStats stats{};
   const auto wall_start = std::chrono::steady_clock::now();
-  const double period = loop.period_s();
+  const double rate_hz = loop.rate_hz();
   for (std::uint64_t cycle = 0; cycle < cycles; ++cycle) {
     if (stop_requested(stop, hook)) {
       loop.trip(FaultCause::StopRequested);  // zero torque before anything else
       stats.stopped_early = true;
       break;
     }
-    // Time from the cycle index, not by accumulation, so it never drifts.
-    const double time_s = static_cast<double>(cycle) * period;
+    // Time from the cycle index, not by accumulation, so it never drifts;
+    // divided by the rate, not multiplied by the period (which 1 ms is not
+    // exactly), so that cycle 9 at 1 kHz is 0.009 s, not 0.009000000000000001.
+    const double time_s = static_cast<double>(cycle) / rate_hz;
     loop.tick(time_s);
     if (hook != nullptr) {
       hook->after_cycle(cycle, time_s);
@@ -41,7 +43,7 @@ RunStats run_simulated_time(ControlLoop& loop, std::uint64_t cycles, CycleHook* 
       break;
     }
   }
-  stats.sim_time_s = static_cast<double>(stats.cycles) * period;
+  stats.sim_time_s = static_cast<double>(stats.cycles) / rate_hz;
   stats.wall_time_s = seconds_since(wall_start);
   return stats;
 }
@@ -96,7 +98,8 @@ RunStats WallClockDriver::run(std::uint64_t cycles, const std::atomic<bool>* sto
     }
     previous_wake = wake;
 
-    const double time_s = static_cast<double>(deadline - start) * 1e-9;
+    // Divided, not multiplied by 1e-9 (not exact): 4.645 s, not 4.6450000000000005.
+    const double time_s = static_cast<double>(deadline - start) / 1e9;
     loop_.tick(time_s);
     if (hook_ != nullptr) {
       hook_->after_cycle(cycle, time_s);
