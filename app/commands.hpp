@@ -7,6 +7,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 
 #include "gearshift/core/input_error.hpp"
 #include "gearshift/core/value_range.hpp"
@@ -54,6 +55,18 @@ inline CLI::Validator non_negative_integer() {
       },
       // No name of its own: CLI11 would print the type twice, "UINT:UINT".
       "");
+}
+
+// An integer option limited to [low, high]: CLI11's Range without a name of
+// its own (it would print the type twice, "INT:INT in [0 - 20]"), and the
+// range in the option's type instead, "INT in [0, 20]".
+template <typename T>
+CLI::Validator integer_range(T low, T high) {
+  return CLI::Range(low, high).description("");
+}
+template <typename T>
+std::string integer_range_name(T low, T high) {
+  return fmt::format("INT in [{}, {}]", low, high);
 }
 
 // A numeric option's value inside its plausible range, else the one line

@@ -608,7 +608,8 @@ void add_ethercat_command(CLI::App& parent, Action& action) {
     add_interface(cmd, args.interface_name);
     cmd->add_option("POSITION", args.position, "Slave position on the bus (0 = first)")
         ->required()
-        ->check(CLI::Range(0U, static_cast<unsigned>(ecm::kMaxSlaves - 1)));
+        ->check(integer_range(0U, static_cast<unsigned>(ecm::kMaxSlaves - 1)))
+        ->type_name(integer_range_name(0U, static_cast<unsigned>(ecm::kMaxSlaves - 1)));
     cmd->add_option("INDEX:SUBINDEX", args.address_text,
                     "Object address in hexadecimal, e.g. 0x1018:01 or 6060:0")
         ->required();
@@ -647,15 +648,18 @@ void add_ethercat_command(CLI::App& parent, Action& action) {
   cycle_cmd->add_option("--duration", cycle->duration_s, "How long to cycle, in s")
       ->capture_default_str();
   cycle_cmd->add_option("--priority", cycle->priority, "SCHED_FIFO priority of the cycle thread")
-      ->check(CLI::Range(1, 99))
+      ->check(integer_range(1, 99))
+      ->type_name(integer_range_name(1, 99))
       ->capture_default_str();
   cycle_cmd->add_option("--cpu", cycle->cpu, "Pin the cycle thread to this CPU")
-      ->check(CLI::Range(0, 1023));
+      ->check(integer_range(0, 1023))
+      ->type_name(integer_range_name(0, 1023));
   cycle_cmd
       ->add_option("--lost-frames-limit", cycle->lost_frames_limit,
                    "Consecutive cycles without their frame back by the deadline that latch "
                    "the frames_lost fault")
-      ->check(CLI::Range(1, 100000))
+      ->check(integer_range(1, 100000))
+      ->type_name(integer_range_name(1, 100000))
       ->capture_default_str();
   cycle_cmd->add_flag("--no-realtime", cycle->no_realtime,
                       "Run the cycle thread with normal scheduling and unlocked memory");
@@ -669,7 +673,8 @@ void add_ethercat_command(CLI::App& parent, Action& action) {
       "pair) until Ctrl-C, so that the master can be tried without a rig");
   add_interface(slaves_cmd, slaves->interface_name);
   slaves_cmd->add_option("--count", slaves->count, "Number of slaves in the line")
-      ->check(CLI::Range(1U, static_cast<unsigned>(kMaxSimulatedSlaves)))
+      ->check(integer_range(1U, static_cast<unsigned>(kMaxSimulatedSlaves)))
+      ->type_name(integer_range_name(1U, static_cast<unsigned>(kMaxSimulatedSlaves)))
       ->capture_default_str();
   slaves_cmd->add_option(
       "--inject", slaves->injects,

@@ -158,7 +158,8 @@ void add_report_command(CLI::App& parent, Action& action) {
   cmd->add_option("--zwidth-dampings", args->options.stability.zwidth_dampings,
                   "Wall dampings of the Z-width figure, 0 to 4 b (0: no Z-width)")
       ->default_str(std::to_string(args->options.stability.zwidth_dampings))
-      ->check(CLI::Range(0, kMaxZwidthDampings));
+      ->check(integer_range(0, kMaxZwidthDampings))
+      ->type_name(integer_range_name(0, kMaxZwidthDampings));
   cmd->add_option("--zwidth-methods", args->zwidth_methods,
                   "Stability methods of the Z-width figure, comma-separated (docs/stability.md)")
       ->default_str(args->zwidth_methods);

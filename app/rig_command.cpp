@@ -149,7 +149,8 @@ void add_rig_command(CLI::App& parent, Action& action) {
       ->default_str("true");
   cmd->add_option("--duration", args->duration_s, "Serve this many seconds, then stop");
   cmd->add_option("--priority", args->priority, "SCHED_FIFO priority of the serving thread")
-      ->check(CLI::Range(1, 99))
+      ->check(integer_range(1, 99))
+      ->type_name(integer_range_name(1, 99))
       ->capture_default_str();
   cmd->add_flag("--no-realtime", args->no_realtime,
                 "Serve with normal scheduling and unlocked memory");

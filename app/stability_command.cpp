@@ -272,7 +272,8 @@ void add_port_options(CLI::App* cmd, PortOptions& port) {
   cmd->add_option("--device-damping", port.device_damping, "Override b, N s/m");
   cmd->add_option("--delay", port.delay_cycles, "Command delay, whole cycles")
       ->default_str("0")
-      ->check(CLI::Range(0, 16));
+      ->check(integer_range(0, 16))
+      ->type_name(integer_range_name(0, 16));
 }
 
 struct ZwidthArgs {
@@ -303,7 +304,8 @@ void add_zwidth(CLI::App* parent, Action& action) {
       ->default_str("0.1");
   cmd->add_option("--points", args->points, "Number of damping values (>= 15)")
       ->default_str("16")
-      ->check(CLI::Range(15, 200));
+      ->check(integer_range(15, 200))
+      ->type_name(integer_range_name(15, 200));
   cmd->add_option("--csv", args->csv, "CSV for plotting (boundary and a 10 x B grid)")
       ->default_str("zwidth.csv");
   add_force_flag(cmd, args->force);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -14,6 +15,8 @@
 #include <vector>
 
 #include <fcntl.h>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <signal.h>
@@ -106,11 +109,52 @@ TEST(Cli, AnArgumentErrorPointsAtTheHelpOfItsOwnSubcommand) {
   expect_one_line_error(top, "(see 'gearshift --help')");
 }
 
-TEST(Cli, HelpShowsEachOptionsTypeOnce) {
-  const CliResult r = run_cli({"simulate", "--help"});
-  EXPECT_EQ(r.status, 0);
-  EXPECT_NE(r.out.find("--seed UINT"), std::string::npos) << r.out;
-  EXPECT_EQ(r.out.find("UINT:UINT"), std::string::npos) << r.out;
+// The subcommands a help text lists (the lines under "Subcommands:").
+std::vector<std::string> listed_subcommands(const std::string& help) {
+  std::vector<std::string> names;
+  const std::size_t start = help.find("\nSubcommands:\n");
+  if (start == std::string::npos) {
+    return names;
+  }
+  std::istringstream lines(help.substr(start + 14));
+  std::string line;
+  while (std::getline(lines, line) && line.rfind("  ", 0) == 0) {
+    std::istringstream words(line);
+    std::string name;
+    words >> name;
+    names.push_back(name);
+  }
+  return names;
+}
+
+TEST(Cli, HelpShowsEachOptionsTypeOnceInEverySubcommand) {
+  const CliResult simulate = run_cli({"simulate", "--help"});
+  EXPECT_NE(simulate.out.find("--seed UINT"), std::string::npos) << simulate.out;
+  const CliResult serve = run_cli({"serve", "--help"});
+  EXPECT_NE(serve.out.find("--port INT in [0, 65535]"), std::string::npos) << serve.out;
+  // Every help text of the command tree, none with a type printed twice
+  // ("UINT:UINT", "INT:INT in [0 - 20]").
+  const std::regex doubled(R"(\b([A-Z]+):\1\b)");
+  std::vector<std::vector<std::string>> queue{{}};
+  std::size_t visited = 0;
+  while (!queue.empty()) {
+    std::vector<std::string> command = queue.back();
+    queue.pop_back();
+    std::vector<std::string> args = command;
+    args.emplace_back("--help");
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.status, 0) << fmt::format("{}", fmt::join(args, " "));
+    std::smatch match;
+    EXPECT_FALSE(std::regex_search(r.out, match, doubled))
+        << fmt::format("gearshift {}: '{}'", fmt::join(args, " "), match.str());
+    ++visited;
+    for (const std::string& sub : listed_subcommands(r.out)) {
+      std::vector<std::string> deeper = command;
+      deeper.push_back(sub);
+      queue.push_back(std::move(deeper));
+    }
+  }
+  EXPECT_GE(visited, 30U);  // the tree was walked, not just the top
 }
 
 TEST(Cli, HelpListsCommandsAndExitsZero) {
