@@ -47,6 +47,7 @@ struct ServeArgs {
   bool no_realtime{false};
   std::string summary_json;                   // empty: none
   std::string fault_dump{kDefaultFaultDump};  // "none": no dumps
+  std::string log;                            // serve --log: the whole session; empty: none
   bool force{false};
 };
 
@@ -179,6 +180,7 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   // The first fault's dump; later ones are numbered and never replace a
   // file that exists unless --force (LiveOptions::replace_fault_dumps).
   files.output_file(fault_dump, "--fault-dump");
+  files.output_file(args.log, "--log");
   files.check(args.force);
   if (!args.summary_json.empty()) {
     check_writable(args.summary_json);
@@ -193,8 +195,16 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   args.options.fault_dump_path = fault_dump;
   args.options.replace_fault_dumps = args.force;
   args.options.fault_dump_origin = "serve";
+  args.options.command_line = command_line();
 
   session::LiveSession live(args.options);
+  if (!args.log.empty()) {
+    // From the first cycle to the last (the stop's zero torque).
+    const session::CommandResult recording = live.record_to(args.log);
+    if (!recording.ok) {
+      throw InputError("--log", recording.error);
+    }
+  }
   // With --cpu the control thread gets that CPU to itself: this thread, and
   // the pump and HTTP threads it starts, stay on the others.
   if (args.options.realtime && args.options.realtime_cpu >= 0 &&
@@ -273,6 +283,20 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
       static_cast<unsigned long long>(timing.missed_deadlines),
       last.fault != nullptr ? last.fault : "none");
   std::fflush(stdout);
+  const session::RecordingStatus recording = live.recording();
+  if (!recording.path.empty()) {
+    // The session's stop ended the last recording (--log, or the dashboard's).
+    if (recording.error.empty()) {
+      std::printf("serve: recorded %llu cycles to %s%s\n",
+                  static_cast<unsigned long long>(recording.rows), recording.path.c_str(),
+                  recording.dropped > 0
+                      ? fmt::format(" ({} samples could not be kept)", recording.dropped).c_str()
+                      : "");
+    } else {
+      std::fprintf(stderr, "gearshift: warning: %s\n", recording.error.c_str());
+    }
+    std::fflush(stdout);
+  }
   if (!args.summary_json.empty()) {
     write_summary_json(args.summary_json, live, last, stop);
   }
@@ -321,7 +345,8 @@ void add_serve_command(CLI::App& parent, Action& action) {
   cmd->add_option("--grip", args->options.grip, "The simulated operator's grip: " + grips)
       ->default_str(args->options.grip);
   cmd->add_option("--port", args->server.port, "TCP port of the dashboard; 0 takes a free one")
-      ->check(CLI::Range(0, 65535))
+      ->check(integer_range(0, 65535))
+      ->type_name(integer_range_name(0, 65535))
       ->default_str("8765");
   cmd->add_option("--bind", args->server.bind_address,
                   "Address to listen on (only this machine unless another is asked for)")
@@ -381,6 +406,13 @@ void add_serve_command(CLI::App& parent, Action& action) {
       ->default_str("0.01");
   cmd->add_option("--summary-json", args->summary_json,
                   "Write the run's cycle timing and counts as JSON to this file at the end");
+  cmd->add_option("--log", args->log,
+                  "Record every control cycle of the session to this telemetry CSV, from start to "
+                  "stop (docs/telemetry.md); complete once serve has stopped");
+  cmd->add_option("--record-dir", args->options.record_dir,
+                  "Directory the dashboard's Record button writes its recordings to "
+                  "(gearshift-session-DATE-TIME.csv, never replacing a file; default: the "
+                  "current directory)");
   cmd->add_option("--fault-dump", args->fault_dump,
                   "Where the last 512 cycles go when a fault latches (later faults: FILE-2.csv, "
                   "FILE-3.csv, ...); 'none' for none")

@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Control-loop timing of `gearshift serve` alone, then with the dashboard open
-# in headless Chromium polling it at the page's own rate (docs/dashboard.md).
+# in headless Chromium polling it at the page's own rate, then with the
+# dashboard open and the session recorded (serve --log: every cycle to a
+# telemetry log; docs/dashboard.md).
 # Each run: DURATION seconds at SCHED_FIFO PRIORITY (when the process may),
-# the cycle timing from `serve --summary-json`; REPEAT pairs of runs, in
-# turn, and the median of each figure over the pairs (a VM's tails vary from
-# run to run by more than the effect measured). The dashboard passes when
-# the tick duration's p50 and mean and the wake-up latency's p50 and p99 are
+# the cycle timing from `serve --summary-json`; REPEAT triples of runs, in
+# turn, and the median of each figure over them (a VM's tails vary from run
+# to run by more than the effect measured). The dashboard passes when the
+# tick duration's p50 and mean and the wake-up latency's p50 and p99 are
 # within 10 % of the runs without it, or within one bin (1 us) of the timing
-# histograms, their resolution.
+# histograms, their resolution; the recording likewise against the runs with
+# the dashboard alone, and its log must hold every cycle.
 #
 #   scripts/bench-dashboard.sh [path/to/gearshift]
 set -euo pipefail
@@ -30,9 +33,9 @@ trap 'rm -rf "$work"' EXIT
 # shellcheck source=scripts/serve-bench-lib.sh
 source "$root/scripts/serve-bench-lib.sh"
 
-run() {  # name, with-browser (yes/no)
+run() {  # name, with-browser (yes/no), serve's extra arguments...
   local name=$1 browser=$2
-  start_serve "$name"
+  start_serve "$name" "${@:3}"
   local pid=$serve_pid url=$serve_url
   if [[ "$browser" == yes ]]; then
     # Leave a second for the page to load inside the run, and stop before it ends.
@@ -47,6 +50,7 @@ for i in $(seq "$repeat"); do
   run "alone-$i" no
   run "dashboard-$i" yes
   mv "$work/client.json" "$work/client-$i.json"
+  run "recording-$i" yes --log "$work/recording-$i.csv"
 done
 
 node - "$work" "$repeat" <<'JS'
@@ -62,6 +66,11 @@ const median = (values) => {
 };
 const alones = runs('alone');
 const dashes = runs('dashboard');
+const recs = runs('recording');
+// Each recording: every cycle the loop ran, and the row of its stop.
+const logRows = Array.from({ length: repeat }, (_, i) =>
+  fs.readFileSync(`${dir}/recording-${i + 1}.csv`, 'utf8').split('\n')
+    .filter((l) => l && !l.startsWith('#')).length - 1);
 const clients = runs('client');
 const alone = alones[0];
 const client = { seconds: clients.reduce((s, c) => s + c.seconds, 0),
@@ -77,24 +86,38 @@ const rows = [
   ['wake-up latency max', (r) => r.timing.wakeup_latency.max_us, false],
 ];
 console.log(`control thread: ${alone.realtime_description}`);
-console.log(`${repeat} pairs of ${alone.time_s.toFixed(0)} s runs, medians over the pairs`);
+console.log(`${repeat} rounds of three ${alone.time_s.toFixed(0)} s runs (alone, dashboard, dashboard and recording), medians over the rounds`);
 console.log(`client: the dashboard in headless Chromium, ${client.state_requests} state and ` +
   `${client.trace_requests} trace requests in ${client.seconds} s ` +
   `(${client.state_rate_hz.toFixed(1)} Hz)`);
-console.log('figure [us]            alone   dashboard   ratio   judged');
+console.log('figure [us]            alone   dashboard   ratio   recording   ratio   judged');
 let pass = true;
+let recordingPass = true;
+const close = (x, base) => x <= base * 1.10 || x <= base + 1.0;
 for (const [name, get, judged] of rows) {
   const a = median(alones.map(get));
   const d = median(dashes.map(get));
-  const within = d <= a * 1.10 || d <= a + 1.0;
+  const r = median(recs.map(get));
+  const within = close(d, a);
+  const recordingWithin = close(r, d);
   if (judged && !within) pass = false;
+  if (judged && !recordingWithin) recordingPass = false;
+  const verdict = !judged ? '' : `${within ? 'within 10 %' : 'OUTSIDE 10 %'}, ` +
+    `${recordingWithin ? 'within 10 %' : 'OUTSIDE 10 %'}`;
   console.log(`${name.padEnd(22)} ${a.toFixed(1).padStart(6)}  ${d.toFixed(1).padStart(9)}  ` +
-    `${(d / a).toFixed(2).padStart(6)}   ${judged ? (within ? 'within 10 %' : 'OUTSIDE 10 %') : ''}`);
+    `${(d / a).toFixed(2).padStart(6)}  ${r.toFixed(1).padStart(10)}  ${(r / d).toFixed(2).padStart(6)}   ${verdict}`);
 }
 const sum = (list, get) => list.reduce((s, r) => s + get(r), 0);
 console.log(`overruns: alone ${sum(alones, (r) => r.overruns)}, with the dashboard ` +
   `${sum(dashes, (r) => r.overruns)} (of ${sum(alones, (r) => r.ticks)} and ` +
   `${sum(dashes, (r) => r.ticks)} cycles)`);
+console.log(`overruns with the dashboard and a recording: ${sum(recs, (r) => r.overruns)} ` +
+  `(of ${sum(recs, (r) => r.ticks)} cycles)`);
+const everyCycle = recs.every((r, i) => logRows[i] === r.ticks + 1);
+console.log(`recordings: ${logRows.join(', ')} rows for ${recs.map((r) => r.ticks).join(', ')} ` +
+  `cycles (every cycle and the stop's row: ${everyCycle ? 'yes' : 'NO'})`);
 console.log(pass ? 'dashboard: control timing within 10 %' : 'dashboard: control timing NOT within 10 %');
-process.exit(pass ? 0 : 1);
+console.log(recordingPass && everyCycle ? 'recording: control timing within 10 % of the dashboard alone, every cycle logged'
+  : 'recording: NOT within 10 % or cycles missing');
+process.exit(pass && recordingPass && everyCycle ? 0 : 1);
 JS

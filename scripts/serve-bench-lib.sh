@@ -2,7 +2,7 @@
 # scripts/bench-slowloris.sh): sourced, not run. Expects cli, duration,
 # priority, control_cpu and work to be set.
 
-# start_serve NAME: starts `serve` for DURATION seconds in the background
+# start_serve NAME [ARGS...]: starts `serve` (with ARGS added) for DURATION seconds in the background
 # (SCHED_FIFO PRIORITY when the process may, the control thread alone on
 # CONTROL_CPU, its summary in $work/NAME.json, token "bench") and waits for
 # its address line; sets serve_pid and serve_url. Ends the script when serve
@@ -14,7 +14,7 @@ start_serve() {
   local name=$1
   "$cli" serve --port 0 --token bench --duration "$duration" --priority "$priority" \
     --summary-json "$work/$name.json" --cpu "$control_cpu" --stall-limit 0 \
-    --fault-dump "$work/$name-fault.csv" >"$work/$name.out" 2>"$work/$name.err" &
+    --fault-dump "$work/$name-fault.csv" "${@:2}" >"$work/$name.out" 2>"$work/$name.err" &
   serve_pid=$!
   serve_url=""
   for _ in $(seq 200); do

@@ -4,12 +4,16 @@
 // HTTP clients do; a process that could not run for a while latches
 // control_stall the moment it runs again and leaves a fault dump.
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sys/socket.h>
@@ -18,6 +22,7 @@
 #include "cli_process.hpp"
 #include "gearshift/control/fault.hpp"
 #include "gearshift/io/fault_dump.hpp"
+#include "gearshift/report/telemetry_log.hpp"
 #include "serve/raw_client.hpp"
 
 namespace gearshift::serve_safety_test {
@@ -159,6 +164,68 @@ TEST(ServeSafety, AProcessThatCouldNotRunLatchesControlStallWhenItResumesAndLeav
   EXPECT_GE(summary["timing"]["longest_stall_s"].get<double>(), 0.25);
   ASSERT_FALSE(summary["fault_dumps"].empty());
   EXPECT_EQ(summary["fault_dumps"][0]["fault"], "control_stall");
+}
+
+// serve --log: every control cycle of the session, from the first to the
+// zero torque of the stop, even when the stop is a Ctrl-C.
+TEST(ServeSafety, ALogHoldsEveryCycleFromTheFirstToTheZeroTorqueOfASigint) {
+  const fs::path dir = scratch_dir();
+  std::vector<std::string> args = serve_args(dir);
+  const fs::path log_path = dir / "session.csv";
+  args.insert(args.end(), {"--stall-limit", "0", "--log", log_path.string()});
+  SpawnedProcess serve(GEARSHIFT_CLI_PATH, args, dir);
+  ASSERT_GT(port_of(serve.wait_for_line("serve: http://", 20s)), 0) << serve.err();
+  std::this_thread::sleep_for(700ms);
+  serve.signal(SIGINT);
+  const std::optional<int> status = serve.wait(6s);
+  ASSERT_TRUE(status.has_value()) << "still running 6 s after SIGINT";
+  ASSERT_EQ(*status, 0) << serve.err();
+  EXPECT_FALSE(fs::exists(log_path.string() + ".partial"));
+
+  const report::TelemetryLog log = report::read_telemetry_log(log_path.string());
+  const nlohmann::json summary = read_json(dir / "summary.json");
+  ASSERT_TRUE(summary.is_object()) << serve.out() << serve.err();
+  // Every cycle the loop ran, then the row of how it ended (docs/telemetry.md).
+  EXPECT_EQ(log.size(), summary["ticks"].get<std::uint64_t>() + 1);
+  EXPECT_DOUBLE_EQ(log.time_s.front(), 0.0);
+  // A step longer than the period is a deadline the loop missed (no cycle
+  // ran then; a loaded machine without real-time scheduling misses some),
+  // never a row left out: whole periods, as many as the summary counts
+  // (the log is the whole run).
+  std::uint64_t skipped_periods = 0;
+  for (std::size_t i = 1; i < log.size(); ++i) {
+    const double periods = (log.time_s[i] - log.time_s[i - 1]) / 0.001;
+    ASSERT_GE(std::llround(periods), 1) << "row " << i;
+    ASSERT_NEAR(periods, std::round(periods), 1e-6) << "row " << i;
+    skipped_periods += static_cast<std::uint64_t>(std::llround(periods)) - 1;
+  }
+  EXPECT_EQ(skipped_periods, summary["missed_deadlines"].get<std::uint64_t>());
+  EXPECT_EQ(log.commanded_force_selection_n.back(), 0.0);
+  EXPECT_EQ(log.commanded_force_engagement_n.back(), 0.0);
+  EXPECT_EQ(log.meta("device"), "thesis-akd");
+  EXPECT_EQ(log.meta("gearbox"), "c635");
+  EXPECT_EQ(log.meta("recording"), "serve --log");
+  ASSERT_TRUE(log.meta("command").has_value());
+  EXPECT_NE(log.meta("command")->find("serve"), std::string::npos);
+  EXPECT_NE(serve.out().find(
+                fmt::format("serve: recorded {} cycles to {}", log.size(), log_path.string())),
+            std::string::npos)
+      << serve.out();
+}
+
+TEST(ServeSafety, ALogThatExistsIsRefusedBeforeAnythingRunsUnlessForced) {
+  const fs::path dir = scratch_dir();
+  const fs::path log_path = dir / "kept.csv";
+  std::ofstream(log_path) << "mine\n";
+  std::vector<std::string> args = serve_args(dir);
+  args.insert(args.end(), {"--log", log_path.string(), "--duration", "0.2"});
+  SpawnedProcess serve(GEARSHIFT_CLI_PATH, args, dir);
+  const std::optional<int> status = serve.wait(10s);
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(*status, 2);
+  EXPECT_NE(serve.err().find("gearshift: error: --log: "), std::string::npos) << serve.err();
+  EXPECT_EQ(gearshift::testing_support::read_text(log_path), "mine\n");
+  EXPECT_EQ(serve.out().find("serve: http://"), std::string::npos) << "it started anyway";
 }
 
 }  // namespace

@@ -2,13 +2,14 @@
 // on loopback (docs/dashboard.md).
 //
 // The tests share one server and run in order: each starts from the state
-// the previous one left (c635 in neutral -> 3 engaged -> c514 with R engaged
+// the previous one left (c635 in neutral -> 3 engaged -> recorded shift to 4 -> c514 with R engaged
 // -> stability specs -> fault and reset -> refused commands -> a drag back to
 // neutral). Screenshots of each step go to $GEARSHIFT_ARTIFACTS. Every
 // request the page makes off 127.0.0.1 is blocked and fails the file.
 import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 
 import { launchChromium, loopbackOnlyContext } from './lib/browser.mjs';
@@ -24,6 +25,8 @@ const sorted = (names) => [...names].sort();
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
 let server;
+let recordDir;  // where the Record button's files go (serve --record-dir)
+let gearboxDir;  // serve --gearbox-dir: one profile file, mine.toml (c510's, named "Mine")
 let browser;
 let context;
 let offLoopback;
@@ -153,7 +156,13 @@ function assertMarkerInGear(marker, gear, grid) {
 describe('gearshift dashboard', () => {
   before(async () => {
     fs.mkdirSync(ARTIFACTS, { recursive: true });
-    server = await startServe({ token: TOKEN, gearbox: 'c635' });
+    recordDir = fs.mkdtempSync(path.join(os.tmpdir(), 'gearshift-records-'));
+    gearboxDir = fs.mkdtempSync(path.join(os.tmpdir(), 'gearshift-gearboxes-'));
+    const c510 = fs.readFileSync(path.join(process.env.GEARSHIFT_SOURCE_DIR, 'data', 'gearboxes', 'c510.toml'), 'utf8');
+    fs.writeFileSync(path.join(gearboxDir, 'mine.toml'), c510.replace(/^name = "C510"$/m, 'name = "Mine"'));
+    server = await startServe({
+      token: TOKEN, gearbox: 'c635', extraArgs: ['--record-dir', recordDir, '--gearbox-dir', gearboxDir],
+    });
     browser = await launchChromium();
     ({ context, offLoopback } = await loopbackOnlyContext(browser));
     context.on('page', (p) => p.on('pageerror', (err) => pageErrors.push(`${p.url()}: ${err.message}`)));
@@ -167,6 +176,8 @@ describe('gearshift dashboard', () => {
       const stopped = await server.stop();
       assert.equal(stopped.code, 0, `gearshift serve exit status after SIGINT\n${stopped.stderr}`);
     }
+    if (recordDir) fs.rmSync(recordDir, { recursive: true, force: true });
+    if (gearboxDir) fs.rmSync(gearboxDir, { recursive: true, force: true });
   });
 
   test('the page loads and shows the c635 shift pattern with its gear names', async (t) => {
@@ -222,6 +233,79 @@ describe('gearshift dashboard', () => {
     assert.equal(state.gear, '3');
     assert.match(await page.textContent('#status'), /shift to 3: done/);
     await screenshot(page, 'dashboard-shifted-3.png');
+  });
+
+  test('the Record button records every control cycle of a shift to a CSV log beside the loop', async (t) => {
+    const box = await getJson(server.origin, '/api/gearbox');
+    const info = await getJson(server.origin, '/api/info');
+    const period = 1 / info.control_rate_hz;
+    // The same time without a recording first: what this machine overruns by itself.
+    const WINDOW_MS = 1500;
+    const s0 = await getJson(server.origin, '/api/state');
+    await sleep(WINDOW_MS);
+    const s1 = await getJson(server.origin, '/api/state');
+
+    await page.click('#btn-record');
+    await waitInPage(page, 'the recording to start', () =>
+      document.querySelector('#recording')?.dataset.active === 'true' &&
+      document.querySelector('#btn-record')?.textContent.trim() === 'Stop recording');
+    const started = Date.now();
+    await withTimingFaultRetry(t, () => shiftWithButton(page, '4'));
+    await sleep(Math.max(0, WINDOW_MS - (Date.now() - started)));
+    await page.click('#btn-record');
+    await waitInPage(page, 'the recording to be saved', () =>
+      /^saved gearshift-session-\d{8}-\d{6}\.csv: \d+ cycles$/.test(document.querySelector('#recording')?.textContent.trim()));
+    const s2 = await getJson(server.origin, '/api/state');
+    await screenshot(page, 'dashboard-recorded.png');
+
+    const files = fs.readdirSync(recordDir);
+    assert.equal(files.length, 1, `one complete file and no .partial: ${files}`);
+    assert.equal(files[0], s2.recording.file);
+    const lines = fs.readFileSync(path.join(recordDir, files[0]), 'utf8').trim().split('\n');
+    const meta = Object.fromEntries(lines.filter((l) => l.startsWith('# ')).map((l) => {
+      const at = l.indexOf(': ');
+      return [l.slice(2, at), l.slice(at + 2)];
+    }));
+    assert.equal(meta.gearbox, 'c635');
+    assert.equal(meta.device, info.device);
+    assert.equal(meta.recording, "the dashboard's record button");
+    const rows = lines.filter((l) => !l.startsWith('#')).slice(1).map((l) => l.split(',').map(Number));
+    const header = lines.find((l) => !l.startsWith('#')).split(',');
+    assert.equal(rows.length, s2.recording.rows, 'every row the page reported');
+    // Every cycle the loop ran from the first recorded to the last.
+    const r = s2.recording;
+    assert.equal(rows.length, r.last_tick - r.first_tick + 1,
+      `${rows.length} rows for ticks ${r.first_tick}..${r.last_tick}`);
+    assert.ok(rows.length * period >= 0.9 * WINDOW_MS / 1000, `${rows.length} cycles in ${WINDOW_MS} ms`);
+    // A step of time_s longer than a period is a deadline the loop missed (no
+    // cycle ran then, the counter says so), never a row left out.
+    const time = header.indexOf('time_s');
+    let skippedPeriods = 0;
+    for (let i = 1; i < rows.length; ++i) {
+      const step = rows[i][time] - rows[i - 1][time];
+      const periods = Math.round(step / period);
+      assert.ok(periods >= 1 && Math.abs(step - periods * period) < 1e-6,
+        `time_s steps by ${step} s after t = ${rows[i - 1][time]} s`);
+      skippedPeriods += periods - 1;
+    }
+    const missed = s2.timing.missed_deadlines - s0.timing.missed_deadlines;
+    assert.ok(skippedPeriods <= missed, `${skippedPeriods} periods without a row, ${missed} deadlines missed`);
+    // The shift from 3 into 4 is in it: the knob went to 4's end of the gate.
+    const gear4 = gearOf(box, '4');
+    const engagement = header.indexOf('engagement_m');
+    assert.ok(rows.some((r) => gear4.direction * r[engagement] > gear4.sync_end_m), 'the knob reached gear 4 in the log');
+    assert.equal(s2.recording.dropped, 0, 'no sample lost by the recording');
+    assert.equal(s2.timing.telemetry_dropped, s0.timing.telemetry_dropped, 'none lost by the pump');
+    // The recording runs beside the loop, never in it (its ring is filled by
+    // the pump thread). The overruns of this ordinary thread on a loaded
+    // machine are shown for comparison, not judged: without real-time
+    // scheduling they come at some 20 per second whether or not a recording
+    // runs. What a recording costs the loop is measured by make bench
+    // (scripts/bench-dashboard.sh, real-time, with and without one).
+    const before = s1.timing.overruns - s0.timing.overruns;
+    const during = s2.timing.overruns - s1.timing.overruns;
+    t.diagnostic(`overruns: ${before} in ${WINDOW_MS} ms before the recording, ${during} while it ran; ` +
+      `${skippedPeriods} periods without a cycle while recording`);
   });
 
   test('a gearbox chosen in the UI (c514) replaces the gear names and a later shift engages a c514 gear', async (t) => {
@@ -402,6 +486,26 @@ describe('gearshift dashboard', () => {
     const state = await getJson(server.origin, '/api/state');
     assert.equal(state.operator.mode, 'idle');
     assert.equal(state.gear, null);
+  });
+
+  test('a profile from a file shows under its own name in the gearbox list, not as a shipped one', async () => {
+    const answer = await postJson(server.origin, '/api/gearbox', { gearbox: 'mine.toml' }, TOKEN);
+    assert.equal(answer.status, 200, JSON.stringify(answer.body));
+    await waitInPage(page, 'the list to show Mine', () => {
+      const select = document.querySelector('#gearbox-select');
+      return select.selectedOptions[0]?.textContent === 'Mine (a file)';
+    });
+    const shown = await page.$eval('#gearbox-select', (s) => ({
+      value: s.value, disabled: s.selectedOptions[0].disabled,
+      others: [...s.options].filter((o) => o.dataset.other).length,
+    }));
+    assert.deepEqual(shown, { value: '', disabled: true, others: 1 });
+    // A shipped one chosen again takes the file's entry away.
+    await page.selectOption('#gearbox-select', 'c635');
+    await waitForGearNames(page, C635_GEARS);
+    await waitInPage(page, 'the file entry to go', () =>
+      !document.querySelector('#gearbox-select option[data-other]') &&
+      document.querySelector('#gearbox-select').value === 'c635');
   });
 
   test('a trace answer that left points out makes the page start its traces over and say so', async () => {

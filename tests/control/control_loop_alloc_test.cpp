@@ -2,12 +2,16 @@
 // Replaces the global allocation functions for this executable only.
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <limits>
 #include <new>
+#include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "allocation_counter.hpp"
 #include "control/fake_device.hpp"
@@ -216,16 +220,23 @@ TEST(TickAllocation, AStallAndAStopOnTheWallClockAllocateNothing) {
 // pump running a shift: once the command is handed over, no thread of the
 // session allocates (the tick, the physics with the live operator, the frame
 // publishing and the trace pump).
-TEST(TickAllocation, LiveSessionRunningAShiftAllocatesNothingOnAnyThread) {
+namespace {
+// c635 with TDPA on an ordinary thread. Sanitizer builds on a loaded 2-core
+// runner miss deadline bursts on an ordinary thread: no overrun_burst or
+// control_stall latch in these tests.
+gearshift::session::LiveOptions live_options_for_allocation_tests() {
   gearshift::session::LiveOptions options;
   options.gearbox = "c635";
   options.stability = "tdpa";
   options.realtime = false;
-  // Sanitizer builds on a loaded 2-core runner miss deadline bursts on an
-  // ordinary thread: no overrun_burst latch in these tests.
   options.max_consecutive_overruns = 0;
   options.stall_limit_s = 0.0;
-  gearshift::session::LiveSession live(options);
+  return options;
+}
+}  // namespace
+
+TEST(TickAllocation, LiveSessionRunningAShiftAllocatesNothingOnAnyThread) {
+  gearshift::session::LiveSession live(live_options_for_allocation_tests());
   live.start();
   std::this_thread::sleep_for(std::chrono::milliseconds(400));  // soft start done
   ASSERT_TRUE(live.shift_to("3").ok);
@@ -241,4 +252,40 @@ TEST(TickAllocation, LiveSessionRunningAShiftAllocatesNothingOnAnyThread) {
   EXPECT_EQ(allocations, 0);
   ASSERT_NE(frame.gear, nullptr);  // it really shifted
   EXPECT_STREQ(frame.gear, "3");
+}
+
+// The same with a recording running (serve --log, the dashboard's Record
+// button): the pump hands every sample to the recording's ring and its
+// logger thread writes them, and still no thread of the session allocates
+// once the recording has started.
+TEST(TickAllocation, LiveSessionRecordingAShiftAllocatesNothingOnAnyThread) {
+  const std::filesystem::path log_path =
+      std::filesystem::path(::testing::TempDir()) /
+      ("gearshift_alloc_recording_" + std::to_string(::getpid()) + ".csv");
+  std::filesystem::remove(log_path);
+  gearshift::session::LiveSession live(live_options_for_allocation_tests());
+  ASSERT_TRUE(live.record_to(log_path.string()).ok);
+  live.start();
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));  // soft start done
+  ASSERT_TRUE(live.shift_to("3").ok);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // handed over
+  long allocations = 0;
+  std::uint64_t rows_before = 0;
+  std::uint64_t rows_after = 0;
+  {
+    rows_before = live.recording().rows;  // before counting: the status copies a string
+    const CountAllocations counter;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    allocations = counter.count();
+  }
+  rows_after = live.recording().rows;
+  live.stop();
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GT(rows_after, rows_before + 1000);  // it really recorded meanwhile
+  const gearshift::session::RecordingStatus done = live.recording();
+  EXPECT_FALSE(done.active);
+  EXPECT_EQ(done.dropped, 0U);
+  EXPECT_TRUE(done.error.empty()) << done.error;
+  EXPECT_TRUE(std::filesystem::exists(log_path));
+  std::filesystem::remove(log_path);
 }

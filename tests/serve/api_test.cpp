@@ -205,8 +205,10 @@ TEST(DashboardApi, ApplyCallsTheMatchingSessionMethod) {
   (void)apply(fake, command::SetPointer{Vec2{0.001, 0.002}});
   (void)apply(fake, command::ShiftTo{"R"});
   (void)apply(fake, command::InjectFault{control::FaultCause::TorqueLimit});
+  (void)apply(fake, command::Record{true});
+  (void)apply(fake, command::Record{false});
   const std::vector<testing::RecordedCall> calls = fake.calls();
-  ASSERT_EQ(calls.size(), 8U);
+  ASSERT_EQ(calls.size(), 10U);
   EXPECT_EQ(calls[0].method, "enable");
   EXPECT_EQ(calls[1].method, "disable");
   EXPECT_EQ(calls[2].method, "reset");
@@ -220,6 +222,41 @@ TEST(DashboardApi, ApplyCallsTheMatchingSessionMethod) {
   EXPECT_EQ(calls[6].text, "R");
   EXPECT_EQ(calls[7].method, "inject_fault");
   EXPECT_EQ(calls[7].cause, control::FaultCause::TorqueLimit);
+  EXPECT_EQ(calls[8].method, "start_recording");
+  EXPECT_EQ(calls[9].method, "stop_recording");
+}
+
+TEST(DashboardApi, RecordTakesOnTrueOrFalseAndNothingElse) {
+  ASSERT_EQ(write_path("/api/record"), WritePath::Record);
+  for (const bool on : {true, false}) {
+    const ParsedWrite parsed =
+        parse_write(WritePath::Record, on ? R"({"on": true})" : R"({"on": false})", {});
+    ASSERT_TRUE(parsed.command.has_value()) << parsed.error;
+    EXPECT_EQ(std::get<command::Record>(*parsed.command).on, on);
+  }
+  for (const char* body : {"{}", R"({"on": 1})", R"({"on": "true"})", R"({"on": null})", ""}) {
+    const ParsedWrite parsed = parse_write(WritePath::Record, body, {});
+    EXPECT_FALSE(parsed.command.has_value()) << body;
+    EXPECT_FALSE(parsed.error.empty()) << body;
+    EXPECT_EQ(parsed.error.find('\n'), std::string::npos) << body;
+  }
+}
+
+TEST(DashboardApi, TheStateNamesTheRecordingsFileButNotItsDirectory) {
+  const session::RecordingStatus recording{
+      true, "/home/someone/runs/gearshift-session-1.csv", 1234, 2, {}, 100, 1335};
+  const nlohmann::json state = state_json(session::LiveFrame{}, nullptr, "tdpa", recording);
+  EXPECT_EQ(state["recording"]["active"], true);
+  EXPECT_EQ(state["recording"]["file"], "gearshift-session-1.csv");
+  EXPECT_EQ(state["recording"]["rows"], 1234);
+  EXPECT_EQ(state["recording"]["dropped"], 2);
+  EXPECT_EQ(state["recording"]["first_tick"], 100);
+  EXPECT_EQ(state["recording"]["last_tick"], 1335);
+  EXPECT_TRUE(state["recording"]["error"].is_null());
+  EXPECT_EQ(state.dump().find("/home/someone"), std::string::npos);
+  const nlohmann::json idle = state_json(session::LiveFrame{}, nullptr, "tdpa");
+  EXPECT_EQ(idle["recording"]["active"], false);
+  EXPECT_TRUE(idle["recording"]["file"].is_null());
 }
 
 TEST(DashboardApi, TraceQueryTakesDecimalCountsAndCapsMax) {

@@ -134,6 +134,15 @@ class FakeLiveControl final : public session::LiveControl {
   session::CommandResult inject_fault(control::FaultCause cause) override {
     return record({"inject_fault", {}, {}, cause});
   }
+  session::CommandResult start_recording() override {
+    return record({"start_recording", {}, {}, {}});
+  }
+  session::CommandResult stop_recording() override {
+    return record({"stop_recording", {}, {}, {}});
+  }
+  session::RecordingStatus recording() const override {
+    return {true, "/some/where/gearshift-session-20261224-093000.csv", 1234, 0, {}, 100, 1333};
+  }
 
   // ---- for the tests
   std::vector<RecordedCall> calls() const {

@@ -324,6 +324,27 @@
     return null;
   }
 
+  // The select shows the gearbox being rendered: a shipped one as itself, a
+  // profile from a file (serve --gearbox FILE, a --gearbox-dir file) by its
+  // name in a disabled entry of its own, not as whichever shipped name is first.
+  function showGearboxChoice(select, value, name) {
+    let other = select.querySelector('option[data-other]');
+    if (value !== null || typeof name !== 'string') {
+      if (other) other.remove();
+      if (value !== null && select.value !== value) select.value = value;
+      return;
+    }
+    if (!other) {
+      other = document.createElement('option');
+      other.dataset.other = 'true';
+      other.disabled = true;
+      other.value = '';
+      select.prepend(other);
+    }
+    setText(other, `${name} (a file)`);
+    if (!other.selected) other.selected = true;
+  }
+
   function renderState(s) {
     const engaged = s.gear === null || s.gear === undefined ? 'N' : String(s.gear);
     setText($('engaged-gear'), engaged);
@@ -395,16 +416,40 @@
       t2.classList.toggle('engaged', t2.dataset.gear === engaged);
     }
 
+    renderRecording(s.recording);
+
     // Follow the session's gearbox in the select unless the user is choosing.
     const gbSelect = $('gearbox-select');
     if (!model.gearboxPosting && document.activeElement !== gbSelect) {
-      const v = matchOption(gbSelect, s.gearbox);
-      if (v !== null && gbSelect.value !== v) gbSelect.value = v;
+      showGearboxChoice(gbSelect, matchOption(gbSelect, s.gearbox), s.gearbox);
     }
     if (!model.stabilityInitialised && typeof s.stability === 'string') {
       applySpecToControls(s.stability);
       model.stabilityInitialised = true;
     }
+  }
+
+  // The Record button and what the recording has written (state.recording).
+  function renderRecording(r) {
+    if (!r) return;
+    const button = $('btn-record');
+    const line = $('recording');
+    setText(button, r.active ? 'Stop recording' : 'Record');
+    setAttr(button, 'aria-pressed', r.active ? 'true' : 'false');
+    button.classList.toggle('recording', r.active);
+    setAttr(line, 'data-active', r.active ? 'true' : 'false');
+    setAttr(line, 'data-rows', r.rows);
+    let text = 'every control cycle to a CSV log (serve --record-dir)';
+    if (r.active) {
+      text = `recording ${r.file}: ${count(r.rows)} cycles`;
+    } else if (r.error) {
+      text = `not saved: ${r.error}`;
+    } else if (r.file) {
+      text = `saved ${r.file}: ${count(r.rows)} cycles`;
+    }
+    if (r.dropped > 0) text += `, ${count(r.dropped)} lost`;
+    setText(line, text);
+    line.classList.toggle('warn', Boolean(r.error) || r.dropped > 0);
   }
 
   function applySpecToControls(spec) {
@@ -737,6 +782,10 @@
   $('btn-disable').addEventListener('click', () => post('/api/disable', {}, 'disable'));
   $('btn-reset').addEventListener('click', () => post('/api/reset', {}, 'reset'));
   $('btn-release').addEventListener('click', () => post('/api/operator', { mode: 'release' }, 'hands off'));
+  $('btn-record').addEventListener('click', () => {
+    const on = !(model.state && model.state.recording && model.state.recording.active);
+    post('/api/record', { on }, on ? 'record' : 'stop recording');
+  });
 
   $('gearbox-select').addEventListener('change', async (ev) => {
     const name = ev.target.value;

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <exception>
+#include <filesystem>
 #include <memory>
 #include <set>
 #include <type_traits>
@@ -293,6 +294,14 @@ ParsedWrite parse_fault(const json& body) {
   return accepted(command::InjectFault{*cause});
 }
 
+ParsedWrite parse_record(const json& body) {
+  const auto on = body.find("on");
+  if (on == body.end() || !on->is_boolean()) {
+    return refused("on: expected true (start recording) or false (stop)");
+  }
+  return accepted(command::Record{on->get<bool>()});
+}
+
 json pair(const Vec2& v) { return json::array({v.x, v.y}); }
 json pair(const std::array<double, 2>& v) { return json::array({v[0], v[1]}); }
 json text_or_null(const char* text) { return text == nullptr ? json(nullptr) : json(text); }
@@ -354,6 +363,9 @@ std::optional<WritePath> write_path(std::string_view url_path) noexcept {
   if (url_path == "/api/operator") {
     return WritePath::Operator;
   }
+  if (url_path == "/api/record") {
+    return WritePath::Record;
+  }
   if (url_path == "/api/test/fault") {
     return WritePath::TestFault;
   }
@@ -381,6 +393,8 @@ ParsedWrite parse_write(WritePath path, std::string_view body, const WriteContex
       return parse_params(object);
     case WritePath::Operator:
       return parse_operator(object, context);
+    case WritePath::Record:
+      return parse_record(object);
     case WritePath::TestFault:
       return parse_fault(object);
   }
@@ -405,6 +419,8 @@ session::CommandResult apply(session::LiveControl& control, const WriteCommand& 
           return control.set_pointer(c.target_m);
         } else if constexpr (std::is_same_v<C, command::ShiftTo>) {
           return control.shift_to(c.gear);
+        } else if constexpr (std::is_same_v<C, command::Record>) {
+          return c.on ? control.start_recording() : control.stop_recording();
         } else {
           static_assert(std::is_same_v<C, command::InjectFault>);
           return control.inject_fault(c.cause);
@@ -448,8 +464,10 @@ json info_json(const session::LiveInfo& info) {
 }
 
 json state_json(const session::LiveFrame& frame, const gearbox::GearboxProfile* profile,
-                const std::string& stability) {
+                const std::string& stability, const session::RecordingStatus& recording) {
   constexpr double kMicroseconds = 1e6;
+  // The file's name only: the page needs no more of the machine's layout.
+  const std::string file = std::filesystem::path(recording.path).filename().string();
   return {
       {"tick", frame.tick},
       {"time_s", frame.time_s},
@@ -478,6 +496,14 @@ json state_json(const session::LiveFrame& frame, const gearbox::GearboxProfile* 
         {"overruns", frame.overruns},
         {"missed_deadlines", frame.missed_deadlines},
         {"telemetry_dropped", frame.telemetry_dropped}}},
+      {"recording",
+       {{"active", recording.active},
+        {"file", file.empty() ? json(nullptr) : json(file)},
+        {"rows", recording.rows},
+        {"dropped", recording.dropped},
+        {"first_tick", recording.first_tick},
+        {"last_tick", recording.last_tick},
+        {"error", recording.error.empty() ? json(nullptr) : json(recording.error)}}},
   };
 }
 

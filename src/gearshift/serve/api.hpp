@@ -43,6 +43,7 @@ enum class WritePath : std::uint8_t {
   Gearbox,
   Params,
   Operator,
+  Record,
   TestFault
 };
 
@@ -70,11 +71,14 @@ struct ShiftTo {
 struct InjectFault {
   control::FaultCause cause{control::FaultCause::ExternalFault};
 };
+struct Record {
+  bool on{false};  // true: start a recording, false: stop it
+};
 }  // namespace command
 
 using WriteCommand = std::variant<command::Enable, command::Disable, command::Reset,
                                   command::SetGearbox, command::SetStability, command::SetPointer,
-                                  command::ShiftTo, command::InjectFault>;
+                                  command::ShiftTo, command::Record, command::InjectFault>;
 
 // What validating a write needs to know about the running session.
 struct WriteContext {
@@ -118,7 +122,8 @@ std::variant<TraceQuery, std::string> parse_trace_query(const std::optional<std:
 // The read documents of docs/dashboard.md.
 nlohmann::json info_json(const session::LiveInfo& info);
 nlohmann::json state_json(const session::LiveFrame& frame, const gearbox::GearboxProfile* profile,
-                          const std::string& stability);
+                          const std::string& stability,
+                          const session::RecordingStatus& recording = {});
 nlohmann::json gearbox_json(const gearbox::GearboxProfile& profile, std::uint32_t generation);
 // `points`: every point after `since_tick` the history holds, oldest first;
 // the answer has the newest `max_points` of them and, as "skipped", how many

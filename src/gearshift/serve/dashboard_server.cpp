@@ -195,7 +195,8 @@ HttpResponse DashboardServer::Impl::serve_read(ReadPath path, const HttpRequest&
     case ReadPath::State: {
       const session::LiveFrame frame = control.latest();
       const std::shared_ptr<const gearbox::GearboxProfile> profile = control.gearbox();
-      return json_response(200, state_json(frame, profile.get(), control.stability()));
+      return json_response(
+          200, state_json(frame, profile.get(), control.stability(), control.recording()));
     }
     case ReadPath::Trace: {
       std::variant<QueryParameters, std::string> decoded = decode_query(req.query);

@@ -1,9 +1,11 @@
 #include "gearshift/session/live_session.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <deque>
 #include <filesystem>
 #include <limits>
@@ -11,6 +13,8 @@
 #include <stdexcept>
 #include <thread>
 #include <utility>
+
+#include <fmt/format.h>
 
 #include "gearshift/control/clock.hpp"
 #include "gearshift/control/control_loop.hpp"
@@ -20,6 +24,7 @@
 #include "gearshift/core/triple_buffer.hpp"
 #include "gearshift/device/fault_injector.hpp"
 #include "gearshift/gearbox/state_machines.hpp"
+#include "gearshift/io/csv_logger.hpp"
 #include "gearshift/io/device_preset.hpp"
 #include "gearshift/io/fault_dump.hpp"
 #include "gearshift/io/gearbox_choices.hpp"
@@ -63,6 +68,43 @@ constexpr auto kSwapWait = std::chrono::milliseconds(500);
 constexpr std::size_t kMaxGearboxChanges = 10000;
 // Numbered fault dumps looked for past existing files before one is replaced.
 constexpr std::size_t kMaxFaultDumpNumber = 10000;
+// Numbered recording names tried in the record directory before giving up.
+constexpr std::size_t kMaxRecordingNumber = 1000;
+
+// How a profile is named in a recording's provenance (log_provenance): a
+// shipped one by its name, a file by its absolute path.
+std::string gearbox_source(const std::string& given, const std::string& directory) {
+  const std::vector<std::string> shipped = io::embedded_gearbox_names();
+  if (std::find(shipped.begin(), shipped.end(), given) != shipped.end()) {
+    return given;
+  }
+  const std::filesystem::path path =
+      directory.empty() ? std::filesystem::path(given) : std::filesystem::path(directory) / given;
+  return std::filesystem::absolute(path).lexically_normal().string();
+}
+
+// The button's file name: the UTC time it started.
+std::string recording_file_name(std::size_t n) {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  std::array<char, 32> stamp{};
+  std::strftime(stamp.data(), stamp.size(), "%Y%m%d-%H%M%S", &utc);
+  return n == 0 ? fmt::format("gearshift-session-{}.csv", stamp.data())
+                : fmt::format("gearshift-session-{}-{}.csv", stamp.data(), n + 1);
+}
+
+// A recording in progress: its own ring (filled by the pump thread) and the
+// logger thread that writes it.
+struct ActiveRecording {
+  std::string path;
+  std::unique_ptr<control::TelemetryRing> ring;
+  std::unique_ptr<io::CsvTelemetryLogger> logger;
+  std::uint64_t dropped{0};  // pump thread, under recording_mutex
+  std::uint64_t handed{0};   // likewise: samples handed to the ring
+  std::uint64_t first_tick{0};
+  std::uint64_t last_tick{0};
+};
 
 // The pointer's spring: a hand holding the knob while the mouse drags it.
 // Assumptions: 5 N/mm pushes through c635's 80 N synchronizer with 16 mm of
@@ -272,6 +314,7 @@ struct LiveSession::Impl {
   // under its own mutex so that reads never wait for a command.
   mutable std::mutex profiles_mutex;
   std::vector<std::shared_ptr<const gearbox::GearboxProfile>> profiles;
+  std::vector<std::string> profile_sources;  // gearbox_source() of each generation
   // The simulated rig (plant, operator, control stack), or a bus device
   // with a fault injector in front of it and the control stack on that.
   std::unique_ptr<SimulationRig> rig;
@@ -330,6 +373,14 @@ struct LiveSession::Impl {
   std::vector<FaultDumpRecord> dumps;
   std::uint32_t faults_handled{0};
   std::size_t dumps_attempted{0};  // numbered paths used or skipped
+  // The recording, if one runs: filled by the pump thread, started and
+  // stopped by commands; recording_mutex is taken after trace_mutex.
+  // recording_command_mutex serializes the starts and stops (two at once
+  // would pick the same file name) and is taken before recording_mutex.
+  std::mutex recording_command_mutex;
+  mutable std::mutex recording_mutex;
+  std::unique_ptr<ActiveRecording> active_recording;
+  RecordingStatus last_recording;
 
   const char* intern_gear_name(const std::string& name) const {
     const std::lock_guard<std::mutex> lock(names_mutex);
@@ -479,7 +530,18 @@ struct LiveSession::Impl {
   void drain(control::TelemetryRing& ring) {
     control::TelemetrySample sample{};
     const std::lock_guard<std::mutex> lock(trace_mutex);
+    const std::lock_guard<std::mutex> recording_lock(recording_mutex);
+    ActiveRecording* recording = active_recording.get();
     while (ring.try_pop(sample)) {
+      if (recording != nullptr) {
+        if (recording->handed++ == 0) {
+          recording->first_tick = sample.tick;
+        }
+        recording->last_tick = sample.tick;
+        if (!recording->ring->try_push(sample)) {
+          ++recording->dropped;  // its logger fell behind by a whole ring
+        }
+      }
       if (sample.tick % trace_stride != 0) {
         continue;
       }
@@ -497,6 +559,92 @@ struct LiveSession::Impl {
 
   const TracePoint& trace_at(std::size_t i) const {
     return trace[(trace_first + i) % trace.size()];
+  }
+
+  // The provenance of a recording (docs/telemetry.md): the session's
+  // device, the gearbox rendered when it starts, the stability method in
+  // force, the rate and the clock, and how the recording was started.
+  io::LogMetadata recording_provenance(const std::string& how) const {
+    SimulationOptions described;
+    described.command_line = options.command_line;
+    {
+      const std::lock_guard<std::mutex> lock(command_mutex);
+      described.stability = stability_spec;
+    }
+    described.ripple_compensation = rig ? "auto" : "off";
+    described.realtime = true;  // the wall clock
+    std::shared_ptr<const gearbox::GearboxProfile> profile;
+    {
+      const std::uint32_t generation = newest_frame().generation;
+      const std::lock_guard<std::mutex> lock(profiles_mutex);
+      const std::size_t g = std::min<std::size_t>(generation, profiles.size() - 1);
+      profile = profiles[g];
+      described.gearbox = profile_sources[g];
+    }
+    // log_provenance tells a file from a shipped name by the origin the
+    // loader gave the profile: a file's is the path it was read from.
+    gearbox::GearboxProfile named = *profile;
+    const std::vector<std::string> shipped = io::embedded_gearbox_names();
+    if (std::find(shipped.begin(), shipped.end(), described.gearbox) == shipped.end()) {
+      named.origin = described.gearbox;
+    }
+    io::LogMetadata lines = log_provenance(described, model, rate_hz, &named, nullptr);
+    lines.emplace_back("session", rig ? "live: gearshift serve on the simulated lever"
+                                      : "live: gearshift serve on a bus");
+    lines.emplace_back("recording", how);
+    if (rig) {
+      lines.emplace_back("grip", options.grip);
+      lines.emplace_back("seed", std::to_string(options.seed));
+    }
+    return lines;
+  }
+
+  // Opens the recording's file and starts its logger; the pump hands it
+  // every sample from the next drain on. InputError("--log", ...) when the
+  // file cannot be opened.
+  // Caller holds recording_command_mutex.
+  CommandResult begin_recording_locked(const std::string& path, const std::string& how) {
+    {
+      const std::lock_guard<std::mutex> lock(recording_mutex);
+      if (active_recording) {
+        return CommandResult::refused("a recording is already running into " +
+                                      active_recording->path);
+      }
+    }
+    auto recording = std::make_unique<ActiveRecording>();
+    recording->path = path;
+    recording->ring = std::make_unique<control::TelemetryRing>();
+    recording->logger =
+        std::make_unique<io::CsvTelemetryLogger>(path, *recording->ring, recording_provenance(how));
+    const std::lock_guard<std::mutex> lock(recording_mutex);
+    active_recording = std::move(recording);
+    last_recording = RecordingStatus{true, path, 0, 0, {}, 0, 0};
+    return CommandResult::success();
+  }
+
+  // Ends the recording after what the pump has handed it: drained,
+  // flushed and renamed. False when none runs.
+  bool end_recording() {
+    const std::lock_guard<std::mutex> command_lock(recording_command_mutex);
+    std::unique_ptr<ActiveRecording> done;
+    {
+      const std::lock_guard<std::mutex> lock(recording_mutex);
+      done = std::move(active_recording);
+    }
+    if (!done) {
+      return false;
+    }
+    const bool written = done->logger->stop();
+    const std::lock_guard<std::mutex> lock(recording_mutex);
+    last_recording =
+        RecordingStatus{false,
+                        done->path,
+                        done->logger->samples_written(),
+                        done->dropped,
+                        written ? std::string() : "could not write '" + done->path + "'",
+                        done->first_tick,
+                        done->last_tick};
+    return true;
   }
 
   void run_control() {
@@ -557,6 +705,13 @@ LiveSession::LiveSession(const LiveOptions& options) : impl_(std::make_unique<Im
       io::load_gearbox_profile(options.gearbox, "--gearbox"));
   check_gearbox_fits_device(*profile, s.model);
   s.profiles.push_back(profile);
+  s.profile_sources.push_back(gearbox_source(options.gearbox, ""));
+  if (!options.record_dir.empty()) {
+    std::error_code ignored;
+    if (!std::filesystem::is_directory(options.record_dir, ignored)) {
+      throw InputError("--record-dir", "'" + options.record_dir + "' is not a directory");
+    }
+  }
 
   SimulationOptions rig_options{};
   rig_options.device = options.device;
@@ -621,6 +776,8 @@ void LiveSession::stop() {
   if (s.pump_thread.joinable()) {
     s.pump_thread.join();
   }
+  // The pump drained the last rows (the stop's zero torque) into it.
+  s.end_recording();
   if (s.bus) {
     // The drives are disabled and the zero is on the wire (run_control):
     // the device's own cycle keeps the bus alive, then the drives go to
@@ -798,10 +955,12 @@ CommandResult LiveSession::set_gearbox(const std::string& name) {
       return CommandResult::refused("too many gearbox changes in one session");
     }
     s.profiles.push_back(profile);
+    s.profile_sources.push_back(gearbox_source(name, s.options.gearbox_dir));
   }
   if (!s.wait_to_hand_over([&] { return s.loop().request_renderer_swap(renderer.get()); })) {
     const std::lock_guard<std::mutex> profiles_lock(s.profiles_mutex);
     s.profiles.pop_back();
+    s.profile_sources.pop_back();
     return CommandResult::refused("an earlier gearbox change is still blending in");
   }
   const std::lock_guard<std::mutex> lock(s.command_mutex);
@@ -920,6 +1079,54 @@ CommandResult LiveSession::inject_fault(control::FaultCause cause) {
       break;
   }
   return CommandResult::success();
+}
+
+CommandResult LiveSession::record_to(const std::string& path, const std::string& how) {
+  const std::lock_guard<std::mutex> lock(impl_->recording_command_mutex);
+  return impl_->begin_recording_locked(path, how);
+}
+
+CommandResult LiveSession::start_recording() {
+  Impl& s = *impl_;
+  if (!s.running.load()) {
+    return CommandResult::refused("the session is not running");
+  }
+  const std::lock_guard<std::mutex> lock(s.recording_command_mutex);
+  const std::filesystem::path directory = s.options.record_dir.empty()
+                                              ? std::filesystem::path(".")
+                                              : std::filesystem::path(s.options.record_dir);
+  for (std::size_t n = 0; n < kMaxRecordingNumber; ++n) {
+    const std::filesystem::path path = directory / recording_file_name(n);
+    std::error_code ignored;
+    if (std::filesystem::exists(path, ignored) ||
+        std::filesystem::exists(path.string() + ".partial", ignored)) {
+      continue;  // never a file that exists
+    }
+    try {
+      return s.begin_recording_locked(path.string(), "the dashboard's record button");
+    } catch (const InputError& error) {
+      return CommandResult::invalid(error.what());
+    }
+  }
+  return CommandResult::refused("no free recording name left in " + directory.string());
+}
+
+CommandResult LiveSession::stop_recording() {
+  if (!impl_->end_recording()) {
+    return CommandResult::refused("no recording is running");
+  }
+  return CommandResult::success();
+}
+
+RecordingStatus LiveSession::recording() const {
+  const Impl& s = *impl_;
+  const std::lock_guard<std::mutex> lock(s.recording_mutex);
+  if (s.active_recording) {
+    const ActiveRecording& r = *s.active_recording;
+    return RecordingStatus{true,         r.path,     r.logger->samples_written(), r.dropped, {},
+                           r.first_tick, r.last_tick};
+  }
+  return s.last_recording;
 }
 
 }  // namespace gearshift::session

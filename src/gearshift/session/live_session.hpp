@@ -93,6 +93,25 @@ struct LiveInfo {
   std::array<double, 2> engagement_range_m{};
 };
 
+// A recording of the session: every control cycle's telemetry, written to a
+// CSV log (docs/telemetry.md) off the control thread. The pump thread that
+// drains the loop's telemetry ring hands each sample to the recording's own
+// ring and logger thread; the control thread does nothing it did not do
+// before. The file is written as PATH.partial and renamed when the recording
+// stops, so a log that exists is complete.
+struct RecordingStatus {
+  bool active{false};
+  std::string path;          // the file being written, else the last one finished (empty: none)
+  std::uint64_t rows{0};     // rows written so far, or in the finished file
+  std::uint64_t dropped{0};  // samples the recording could not keep up with (0 expected)
+  std::string error;         // why the last recording could not be written, empty if it was
+  // The loop's tick counter of the first and the last cycle handed to the
+  // recording: every cycle the loop ran in between is in the file when
+  // rows == last_tick - first_tick + 1 (a missed deadline is no cycle).
+  std::uint64_t first_tick{0};
+  std::uint64_t last_tick{0};
+};
+
 // The result of a command: ok, or a one-line reason (bad value, refused in
 // this state) that the server turns into a 400 / 409.
 struct CommandResult {
@@ -138,6 +157,12 @@ class LiveControl {
   virtual CommandResult shift_to(const std::string& gear) = 0;
   // Test hook: latch a fault as if the device had reported it.
   virtual CommandResult inject_fault(control::FaultCause cause) = 0;
+  // Starts recording into a new file of the session's record directory
+  // (LiveOptions::record_dir), named for the time; refused while one runs.
+  virtual CommandResult start_recording() = 0;
+  // Stops the recording: the file is complete when this returns.
+  virtual CommandResult stop_recording() = 0;
+  virtual RecordingStatus recording() const = 0;
 };
 
 struct LiveOptions {
@@ -188,6 +213,13 @@ struct LiveOptions {
   bool replace_fault_dumps{false};
   // Copied into each dump's header (e.g. "serve").
   std::string fault_dump_origin{"live session"};
+  // Where start_recording() writes (gearshift-session-YYYYMMDD-HHMMSS.csv,
+  // numbered when that exists; never a file that exists); empty: the
+  // current directory. Checked to be a directory when the session is made.
+  std::string record_dir;
+  // The command that started the session, for the recordings' provenance
+  // lines (docs/telemetry.md); empty: not written.
+  std::string command_line;
 };
 
 // A fault dump the session wrote (or failed to write: `error` says why).
@@ -222,6 +254,11 @@ class LiveSession final : public LiveControl {
   std::int64_t stopped_at_ns() const noexcept;
   // The fault dumps written so far (any thread), in order.
   std::vector<FaultDumpRecord> fault_dumps() const;
+  // Records into `path` (serve --log): before start() the recording begins
+  // with the first cycle, and stop() ends it with the last (the zero torque
+  // of the stop). InputError("--log", ...) if the file cannot be opened;
+  // refused while another recording runs.
+  CommandResult record_to(const std::string& path, const std::string& how = "serve --log");
 
   LiveInfo info() const override;
   LiveFrame latest() const override;
@@ -237,6 +274,9 @@ class LiveSession final : public LiveControl {
   CommandResult set_pointer(std::optional<Vec2> target_m) override;
   CommandResult shift_to(const std::string& gear) override;
   CommandResult inject_fault(control::FaultCause cause) override;
+  CommandResult start_recording() override;
+  CommandResult stop_recording() override;
+  RecordingStatus recording() const override;
 
  private:
   struct Impl;
