@@ -1,8 +1,14 @@
-"""The Python page's example runs as written (docs/python.md)."""
+"""The pages' examples run as written: the Python session of docs/python.md
+and the walkthrough of docs/pipeline.md."""
 import os
 import re
+import subprocess
+import textwrap
 
-from conftest import SOURCE_DIR
+import numpy as np
+
+import gearshift
+from conftest import CLI, SOURCE_DIR
 
 
 def test_the_first_session_of_docs_python_md_runs_verbatim(tmp_path, capsys):
@@ -20,3 +26,30 @@ def test_the_first_session_of_docs_python_md_runs_verbatim(tmp_path, capsys):
     printed = capsys.readouterr().out.splitlines()
     assert printed[0] == "41338 c635 82.674"  # the comment on that line of the page
     assert (tmp_path / "c635-extracted.toml").is_file()
+
+
+def test_the_pipeline_walkthrough_runs_verbatim_in_an_empty_directory(tmp_path):
+    """Every `sh` block of docs/pipeline.md, in order, as one script in an empty
+    directory, with the CLI under test first on the PATH and nothing of the
+    repository at hand."""
+    page = (SOURCE_DIR / "docs" / "pipeline.md").read_text()
+    blocks = [textwrap.dedent(b) for b in re.findall(r"^ *```sh\n(.*?)^ *```", page,
+                                                       flags=re.S | re.M)]
+    assert len(blocks) >= 7, "docs/pipeline.md has fewer command blocks than steps"
+    script = "set -euo pipefail\n" + "\n".join(blocks)
+    env = dict(os.environ, PATH=f"{CLI.parent}{os.pathsep}{os.environ['PATH']}")
+    done = subprocess.run(["bash", "-c", script], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=600, check=False)
+    assert done.returncode == 0, f"{done.stderr[-3000:]}"
+    work = tmp_path / "gearshift-pipeline"
+    # Step 1 gives the shipped recordings' samples, which the pages' figures describe.
+    for kind in ("static", "dynamic", "crossgate"):
+        made = gearshift.read_recording(work / f"c635-{kind}.csv")
+        shipped = gearshift.read_recording(SOURCE_DIR / "data" / "recordings" / f"c635-{kind}.csv")
+        for name, column in shipped.columns().items():
+            np.testing.assert_array_equal(made.columns()[name], column, err_msg=f"{kind} {name}")
+    extracted = gearshift.load_gearbox(work / "c635-extracted.toml")
+    assert gearshift.load_gearbox(work / "c635-dynamic.toml").name == extracted.name
+    log = gearshift.read_telemetry(work / "c635-session.csv")
+    assert log.meta("gearbox_fingerprint") == extracted.fingerprint
+    assert (work / "c635-report" / "report.html").stat().st_size > 0
