@@ -285,6 +285,18 @@ def stability_html(data, out_dir, specs):
             f"<td>{100 * r['max_force_step_ratio']:.1f}</td>"
             f"<td class=\"name\">{esc(r['fault'])}</td></tr>")
     out.append(f'<table id="stability-comparison">{head}{"".join(rows)}</table>')
+    # An identification that found no damping to add gives g0 = 0: the
+    # adaptive method then renders as plain coupling, row for row.
+    for r in comparison["rows"]:
+        spec = r["method"]
+        if spec.startswith("adaptive:") and "g0=0" in spec.split(":", 1)[1].split(","):
+            out.append(
+                f'<p class="note" id="adaptive-note">Adaptive damping identified '
+                f"<code>g0 = 0</code> on the plain-coupling run: the fit of force against "
+                f"velocity found no damping to add, so the method renders as plain coupling and "
+                f"its row is the same as <b>virtual coupling</b>'s. It adds damping on a contact "
+                f"whose identification measures some (docs/stability.md).</p>")
+            break
     z = st.get("zwidth")
     if not z:
         out.append("<p>Z-width not run (<code>--zwidth-dampings 0</code>).</p>")
