@@ -139,6 +139,15 @@ TEST(ReportCli, WritesAnHtmlPageWithEveryFigureEmbeddedAndAPngOfEach) {
   EXPECT_EQ(html.find("@import"), std::string::npos);
   EXPECT_NE(html.find("id=\"stability-comparison\""), std::string::npos);
   EXPECT_NE(html.find("id=\"rms-difference\""), std::string::npos);
+  // Each row shows the spec it ran; an adaptive method identified at g0 = 0
+  // (plain coupling, row for row) is explained under the table, and only then.
+  bool adaptive_without_damping = false;
+  for (const nlohmann::json& row : data.at("stability").at("comparison").at("rows")) {
+    const std::string spec = row.at("spec").get<std::string>();
+    EXPECT_NE(html.find("<code>" + spec + "</code>"), std::string::npos) << spec;
+    adaptive_without_damping = adaptive_without_damping || spec == "adaptive:g0=0";
+  }
+  EXPECT_EQ(html.find("id=\"adaptive-note\"") != std::string::npos, adaptive_without_damping);
   EXPECT_NE(html.find("data-gear=\"1\""), std::string::npos);
   expect_no_partial_beside(report);  // the partial directory is gone
 }

@@ -694,6 +694,7 @@ json stability_section(const std::string& device, std::optional<double> rate_hz,
        session::run_comparison(base, grid.fixed_damping_n_s_per_m)) {
     json j = session::to_json(row.result);
     j["label"] = row.label;
+    j["spec"] = row.spec;
     rows.push_back(std::move(j));
   }
   out["comparison"] = {{"stiffness_n_per_m", base.stiffness_n_per_m},

@@ -579,7 +579,7 @@ std::vector<CompareRow> run_comparison(const WallExperimentOptions& options,
   for (const auto& [label, spec] : methods) {
     WallExperimentOptions o = options;
     o.method = spec;
-    rows.push_back({label, run_wall_experiment(o)});
+    rows.push_back({label, spec, run_wall_experiment(o)});
   }
   return rows;
 }

@@ -139,6 +139,7 @@ std::string adaptive_spec(const std::vector<GearDamping>& gears);
 
 struct CompareRow {
   std::string label;
+  std::string spec;  // the method spec run, parameters included ("adaptive:g0=0.42")
   WallExperimentResult result;
 };
 

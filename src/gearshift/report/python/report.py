@@ -277,7 +277,7 @@ def stability_html(data, out_dir, specs):
         stable_class = "good" if r["stable"] else "bad"
         rows.append(
             f"<tr><td class=\"name\">{esc(r['label'])}</td><td class=\"name\"><code>"
-            f"{esc(r['method'])}</code></td><td class=\"{stable_class}\">"
+            f"{esc(r.get('spec', r['method']))}</code></td><td class=\"{stable_class}\">"
             f"{'yes' if r['stable'] else 'no'}</td><td>{sci(r['energy_generated_j'])}</td>"
             f"<td>{r['one_sample_work_j']:.2e}</td><td>{r['hold_peak_to_peak_counts']:.1f}</td>"
             f"<td>{r['max_force_n']:.1f}</td><td>{100 * r['release_force_deficit']:.1f}</td>"
@@ -288,7 +288,7 @@ def stability_html(data, out_dir, specs):
     # An identification that found no damping to add gives g0 = 0: the
     # adaptive method then renders as plain coupling, row for row.
     for r in comparison["rows"]:
-        spec = r["method"]
+        spec = r.get("spec", r["method"])
         if spec.startswith("adaptive:") and "g0=0" in spec.split(":", 1)[1].split(","):
             out.append(
                 f'<p class="note" id="adaptive-note">Adaptive damping identified '
