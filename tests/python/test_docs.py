@@ -53,3 +53,68 @@ def test_the_pipeline_walkthrough_runs_verbatim_in_an_empty_directory(tmp_path):
     log = gearshift.read_telemetry(work / "c635-session.csv")
     assert log.meta("gearbox_fingerprint") == extracted.fingerprint
     assert (work / "c635-report" / "report.html").stat().st_size > 0
+
+
+def _help(*command):
+    done = subprocess.run([str(CLI), *command, "--help"], capture_output=True, text=True,
+                          timeout=60, check=True)
+    return done.stdout
+
+
+def _subcommands(help_text):
+    names = []
+    if "\nSubcommands:\n" in help_text:
+        for line in help_text.split("\nSubcommands:\n", 1)[1].splitlines():
+            if not line.startswith("  "):
+                break
+            names.append(line.split()[0])
+    return names
+
+
+def _options(help_text):
+    """The options a help text lists, each as the set of its names (-o and
+    --output; --wait-for-knob and --no-wait-for-knob), --help aside."""
+    section = help_text.split("\nOptions:\n", 1)[1] if "\nOptions:\n" in help_text else ""
+    section = section.split("\nSubcommands:\n", 1)[0]
+    options = []
+    for names in re.findall(r"^  (-[-\w,]+)", section, flags=re.M):
+        aliases = {n.split("{")[0] for n in names.split(",")}
+        if not aliases & {"-h", "--help", "--version"}:
+            options.append(aliases)
+    return options
+
+
+def test_the_readme_synopsis_names_every_command_and_every_option():
+    """Every command of the CLI (each leaf of `--help`'s tree) has an entry in
+    the README's synopsis ("The command line"), and the entry names each of
+    its long options."""
+    readme = (SOURCE_DIR / "README.md").read_text()
+    block = readme.split("## The command line\n", 1)[1].split("```\n", 1)[1].split("```", 1)[0]
+    entries = []
+    for line in block.splitlines():
+        if line.startswith("gearshift "):
+            entries.append(line)
+        elif entries and line.startswith(" "):
+            entries[-1] += " " + line.strip()
+    queue = [[]]
+    missing = []
+    leaves = 0
+    while queue:
+        command = queue.pop()
+        text = _help(*command)
+        subs = _subcommands(text)
+        if subs:
+            queue.extend(command + [s] for s in subs)
+            continue
+        leaves += 1
+        prefix = "gearshift " + " ".join(command)
+        mine = [e for e in entries if e == prefix or e.startswith(prefix + " ")]
+        if not mine:
+            missing.append(f"{prefix}: no entry")
+            continue
+        named = set(re.findall(r"(?<![\w-])--?[a-z0-9][a-z0-9-]*", " ".join(mine)))
+        for aliases in _options(text):
+            if not aliases & named:
+                missing.append(f"{prefix}: {'/'.join(sorted(aliases))}")
+    assert leaves >= 25
+    assert not missing, "README synopsis lacks:\n" + "\n".join(missing)
