@@ -7,8 +7,10 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <iterator>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -150,6 +152,62 @@ TEST(LiveSession, EveryFaultLeavesADumpTheSecondNumberedAndTheClosingStopNone) {
               dump.metadata.end());
   }
   std::filesystem::remove_all(dir);
+}
+
+// The Record button's recordings: one at a time, each a new file of the
+// record directory that never replaces one, complete when stopped, with
+// every cycle the loop ran between its first and last tick.
+TEST(LiveSession, RecordingsAreNewFilesOfTheRecordDirectoryOneAtATimeAndCompleteWhenStopped) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
+                                    ("gearshift_live_records_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  LiveOptions options = test_options();
+  options.record_dir = dir.string();
+  LiveSession session(options);
+  EXPECT_TRUE(session.start_recording().conflict) << "refused before the session runs";
+  session.start();
+  ASSERT_TRUE(eventually([&] { return session.latest().ramp_scale >= 1.0; }));
+  EXPECT_TRUE(session.stop_recording().conflict) << "none runs yet";
+
+  std::vector<std::string> files;
+  for (int i = 0; i < 2; ++i) {
+    const CommandResult started = session.start_recording();
+    ASSERT_TRUE(started.ok) << started.error;
+    const CommandResult again = session.start_recording();
+    EXPECT_FALSE(again.ok);
+    EXPECT_TRUE(again.conflict);
+    ASSERT_TRUE(session.recording().active);
+    ASSERT_TRUE(eventually([&] { return session.recording().rows > 200; }));
+    ASSERT_TRUE(session.stop_recording().ok);
+    const RecordingStatus done = session.recording();
+    EXPECT_FALSE(done.active);
+    EXPECT_TRUE(done.error.empty()) << done.error;
+    EXPECT_EQ(done.dropped, 0U);
+    EXPECT_EQ(done.rows, done.last_tick - done.first_tick + 1) << "every cycle in between";
+    EXPECT_EQ(std::filesystem::path(done.path).parent_path(), dir);
+    EXPECT_TRUE(std::filesystem::exists(done.path)) << "complete when stop_recording returns";
+    EXPECT_FALSE(std::filesystem::exists(done.path + ".partial"));
+    files.push_back(done.path);
+  }
+  session.stop();
+  // Two recordings within a second get two names: the second is numbered.
+  EXPECT_NE(files[0], files[1]);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir),
+                          std::filesystem::directory_iterator()),
+            2);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(LiveSession, ARecordDirectoryThatIsNotOneIsAnInputErrorNamingTheOption) {
+  LiveOptions options = test_options();
+  options.record_dir = "/proc/version";  // a file
+  try {
+    LiveSession session(options);
+    FAIL() << "accepted a file as the record directory";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.where(), "--record-dir");
+  }
 }
 
 TEST(LiveSession, StabilityMethodSwapsWhileRunningAndABadSpecChangesNothing) {

@@ -1088,10 +1088,12 @@ CommandResult LiveSession::record_to(const std::string& path, const std::string&
 
 CommandResult LiveSession::start_recording() {
   Impl& s = *impl_;
+  // Checked under the lock: stop() clears `running` before it ends the
+  // recording under the same lock, so none can start after that.
+  const std::lock_guard<std::mutex> lock(s.recording_command_mutex);
   if (!s.running.load()) {
     return CommandResult::refused("the session is not running");
   }
-  const std::lock_guard<std::mutex> lock(s.recording_command_mutex);
   const std::filesystem::path directory = s.options.record_dir.empty()
                                               ? std::filesystem::path(".")
                                               : std::filesystem::path(s.options.record_dir);
