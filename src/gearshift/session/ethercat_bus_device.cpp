@@ -6,6 +6,7 @@
 
 #include "gearshift/control/control_loop.hpp"
 #include "gearshift/ethercat_device/ethercat_device.hpp"
+#include "gearshift/ethercat_master/slave_config.hpp"
 
 namespace gearshift::session {
 namespace {
@@ -84,6 +85,14 @@ std::unique_ptr<BusDevice> open_ethercat_bus_device(const std::string& interface
   settings.supervision.lost_frames_limit =
       std::max(settings.supervision.lost_frames_limit,
                static_cast<int>(std::ceil(bus.communication_timeout_s * bus.rate_hz)) + 2);
+  // The drives' SM watchdog is the last resort, after the loop's timeout and
+  // the bus supervision: never shorter than the silence the session allows
+  // (a --communication-timeout of 0.1 s on a loaded machine met the 50 ms
+  // default first and lost the bus to sm_watchdog), at most the ESC's
+  // 100 ms.
+  settings.sm_watchdog_s =
+      std::min(static_cast<double>(ethercat::master::kMaxSmWatchdogNs) * 1e-9,
+               std::max(settings.sm_watchdog_s, bus.communication_timeout_s + 2.0 / bus.rate_hz));
   std::unique_ptr<ethercat_device::EthercatDevice> device =
       transport != nullptr
           ? ethercat_device::open_ethercat_device(*transport, interface, model, settings)
