@@ -229,6 +229,7 @@ struct SimulateArgs {
   std::optional<double> shift_speed_m_s;
   std::optional<std::filesystem::path> log;
   bool force{false};
+  bool telemetry{true};  // read the log back into a TelemetryLog
 };
 
 // The call as the log's provenance records it: the arguments given.
@@ -295,16 +296,23 @@ py::tuple simulate(const SimulateArgs& a) {
     files.output_file(a.log->string(), "log");
     files.check(a.force);
     options.log_path = a.log->string();
-  } else {
+  } else if (a.telemetry) {
     options.log_path = scratch.file("telemetry.csv").string();
   }
   const session::SimulationResult result = run_interruptible(
       [&](const std::atomic<bool>* stop) { return session::run_simulation(options, stop); });
-  report::TelemetryLog telemetry = report::read_telemetry_log(options.log_path);
   nlohmann::json summary = session::to_json(result);
   if (!a.log) {
     summary["log"] = nullptr;  // the temporary file is gone; the telemetry is returned
   }
+  if (!a.telemetry) {
+    return py::make_tuple(to_python(summary), py::none());
+  }
+  // A log read back holds at most 256 MiB (report::read_telemetry_log): about
+  // 12 minutes at 1 kHz. Longer runs take telemetry=False (with a log to keep).
+  report::TelemetryLog telemetry = run_interruptible([&](const std::atomic<bool>* stop) {
+    return report::read_telemetry_log(options.log_path, stop);
+  });
   return py::make_tuple(to_python(summary), std::move(telemetry));
 }
 
@@ -337,10 +345,10 @@ void bind_analysis(py::module_& m) {
          const std::string& ripple_compensation, std::optional<double> rate_hz,
          std::optional<double> duration_s, std::vector<std::string> maneuver, std::uint64_t seed,
          bool wait_for_knob, std::optional<double> shift_speed_m_s,
-         std::optional<std::filesystem::path> log, bool force) {
+         std::optional<std::filesystem::path> log, bool force, bool telemetry) {
         return simulate({gearbox, device, grip, method, selection_method, engagement_method,
                          estimator, ripple_compensation, rate_hz, duration_s, std::move(maneuver),
-                         seed, wait_for_knob, shift_speed_m_s, std::move(log), force});
+                         seed, wait_for_knob, shift_speed_m_s, std::move(log), force, telemetry});
       },
       py::arg("gearbox") = py::none(), py::kw_only(), py::arg("device") = "",
       py::arg("grip") = "relaxed", py::arg("method") = "auto", py::arg("selection_method") = "",
@@ -348,10 +356,12 @@ void bind_analysis(py::module_& m) {
       py::arg("ripple_compensation") = "auto", py::arg("rate_hz") = py::none(),
       py::arg("duration_s") = py::none(), py::arg("maneuver") = std::vector<std::string>{},
       py::arg("seed") = 1, py::arg("wait_for_knob") = true, py::arg("shift_speed_m_s") = py::none(),
-      py::arg("log") = py::none(), py::arg("force") = false,
+      py::arg("log") = py::none(), py::arg("force") = false, py::arg("telemetry") = true,
       "A closed-loop session on the simulated lever, as `gearshift simulate` runs it "
-      "(docs/simulation.md): (summary as `simulate --json` prints it, TelemetryLog of every "
-      "cycle). log=PATH keeps the telemetry CSV (an existing file only with force=True).");
+      "(docs/simulator.md): (summary as `simulate --json` prints it, TelemetryLog of every "
+      "cycle, or None with telemetry=False). log=PATH keeps the telemetry CSV (an existing "
+      "file only with force=True). A log read back holds at most 256 MiB (about 12 min at "
+      "1 kHz): longer runs take telemetry=False.");
 }
 
 }  // namespace gearshift::python

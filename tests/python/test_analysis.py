@@ -147,6 +147,17 @@ def test_a_simulation_with_a_gearbox_in_memory_logs_its_name_and_fingerprint():
     assert telemetry.meta("gearbox_fingerprint") == box.fingerprint
 
 
+def test_a_simulation_without_telemetry_returns_the_summary_alone(tmp_path):
+    summary, telemetry = gearshift.simulate("c635", grip="firm", maneuver=SHORT, telemetry=False)
+    assert telemetry is None
+    assert summary["gears_reached"] == ["1"] and summary["samples_logged"] == 0
+    log = tmp_path / "kept.csv"  # a log to keep is still written
+    summary, telemetry = gearshift.simulate("c635", grip="firm", maneuver=SHORT, telemetry=False,
+                                            log=log)
+    assert telemetry is None
+    assert len(gearshift.read_telemetry(log)) == summary["samples_logged"] == summary["ticks"] + 1
+
+
 def test_a_simulation_never_replaces_a_file_unless_forced(tmp_path):
     log = tmp_path / "kept.csv"
     log.write_text("mine\n")
