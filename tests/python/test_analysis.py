@@ -126,6 +126,16 @@ def test_a_simulation_returns_its_summary_and_every_cycle():
     assert np.max(commanded) == pytest.approx(summary["max_knob_force_n"], rel=1e-4)
 
 
+def test_a_telemetry_log_as_a_recording_is_the_knob_and_the_load_cell():
+    _, telemetry = gearshift.simulate("c635", grip="firm", maneuver=SHORT)
+    rec = telemetry.to_recording()
+    assert len(rec) == len(telemetry)
+    np.testing.assert_array_equal(rec.time_s, telemetry.time_s)
+    np.testing.assert_array_equal(rec.engagement_m, telemetry.engagement_m)
+    np.testing.assert_array_equal(rec.force_engagement_n, telemetry.sensor_force_engagement_n)
+    assert rec.meta("gearbox") == "c635"  # the provenance comes along
+
+
 def test_a_simulation_is_the_cli_s_for_the_same_options(tmp_path):
     log = tmp_path / "py.csv"
     summary, telemetry = gearshift.simulate("c510", grip="firm", maneuver=SHORT, seed=3, log=log)

@@ -76,3 +76,45 @@ def test_force_shortfalls_name_the_parts_gearbox_check_names():
     assert gearshift.load_gearbox("c635").force_shortfalls("thesis-akd") == []
     with pytest.raises(gearshift.InputError, match="no-such-device"):
         gearshift.load_gearbox("c635").force_shortfalls("no-such-device")
+
+
+def test_a_profile_s_selection_curves_and_peak_are_its_own():
+    box = gearshift.load_gearbox("c635")
+    assert box.description and isinstance(box.notes, list)
+    assert box.format_version in (1, 2)
+    assert len(box.crossgate) >= 2 and box.crossgate  # a curve is truthy when it has knots
+    assert len(box.reverse) >= 2
+    selections = [p["selection_m"] for p in box.planes]
+    assert min(selections) <= box.reverse_boundary_m <= max(selections)
+    curves = [box.crossgate, box.reverse] + [c for g in box.gears for c in (g.push, g.pull, g.across)]
+    assert box.peak_force_n == pytest.approx(max(c.peak_abs_n for c in curves if c))
+    assert box.gear("1").push.interpolation in (gearshift.Interpolation.LINEAR,
+                                                gearshift.Interpolation.MONOTONE_CUBIC)
+
+
+def test_the_module_names_the_cli_s_version_and_its_device_presets():
+    stdout, _ = run_cli("--version")
+    assert stdout.split() == ["gearshift", gearshift.__version__]
+    assert {"thesis-akd", "thesis-dc"} <= set(gearshift.device_names())
+    assert gearshift.DISCRIMINATION_THRESHOLD_PERCENT == 3.2
+
+
+def test_every_gear_attribute_is_the_profile_file_s_value():
+    """The Gear objects against the TOML gearshift writes, read by Python's own
+    parser: every scalar of every gear of every shipped profile, and the knots."""
+    import tomllib
+
+    for name in gearshift.gearbox_names():
+        box = gearshift.load_gearbox(name)
+        document = tomllib.loads(box.to_toml())
+        assert document["name"] == box.name
+        for gear, written in zip(box.gears, document["gears"], strict=True):
+            for key, value in written.items():
+                if key == "plane":
+                    assert box.planes[gear.plane]["name"] == value, (name, gear.name)
+                elif key in ("push", "pull", "across"):
+                    curve = getattr(gear, key)
+                    assert curve.x_m.tolist() == value["x_m"], (name, gear.name, key)
+                    assert curve.force_n.tolist() == value["force_n"], (name, gear.name, key)
+                else:
+                    assert getattr(gear, key) == value, (name, gear.name, key)
