@@ -10,6 +10,7 @@
 #include "gearshift/control/stop_signal.hpp"
 #include "gearshift/core/input_error.hpp"
 #include "gearshift/core/stopped.hpp"
+#include "gearshift/core/text.hpp"
 
 namespace gearshift::app {
 
@@ -33,14 +34,6 @@ std::string shell_quoted(const std::string& word) {
     out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   }
   return out + "'";
-}
-
-std::string first_line(std::string text) {
-  const auto newline = text.find('\n');
-  if (newline != std::string::npos) {
-    text.resize(newline);
-  }
-  return text;
 }
 
 int run(int argc, char** argv) {

@@ -3,6 +3,7 @@
 // library's own readers and writers (their checks, their messages).
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -73,37 +74,41 @@ io::Recording make_recording(const py::handle& time_s, const py::handle& selecti
   return recording;
 }
 
-py::dict recording_columns(const io::Recording& r) {
-  py::dict columns;
-  columns["time_s"] = to_array(r.time_s);
-  columns["selection_m"] = to_array(r.selection_m);
-  columns["engagement_m"] = to_array(r.engagement_m);
-  columns["force_selection_n"] = to_array(r.force_selection_n);
-  columns["force_engagement_n"] = to_array(r.force_engagement_n);
-  return columns;
-}
+// The columns of a recording or a log, each named as in its CSV: a read-only
+// attribute each (a numpy copy) and, from columns(), all of them by name in
+// the order they were added.
+template <typename Class>
+class Columns {
+ public:
+  explicit Columns(py::class_<Class>& cls) : cls_(cls) {}
 
-py::dict telemetry_columns(const report::TelemetryLog& log) {
-  py::dict columns;
-  columns["time_s"] = to_array(log.time_s);
-  columns["selection_m"] = to_array(log.selection_m);
-  columns["engagement_m"] = to_array(log.engagement_m);
-  columns["commanded_force_selection_n"] = to_array(log.commanded_force_selection_n);
-  columns["commanded_force_engagement_n"] = to_array(log.commanded_force_engagement_n);
-  columns["sensor_force_selection_n"] = to_array(log.sensor_force_selection_n);
-  columns["sensor_force_engagement_n"] = to_array(log.sensor_force_engagement_n);
-  columns["ramp_scale"] = to_array(log.ramp_scale);
-  columns["fault"] = to_array(log.fault);
-  columns["flags"] = to_array(log.flags);
-  return columns;
-}
+  template <typename T>
+  Columns& add(const char* name, std::vector<T> Class::*member) {
+    const auto get = [member](const Class& object) -> py::object {
+      return to_array(object.*member);
+    };
+    cls_.def_property_readonly(name, get);
+    getters_.emplace_back(name, get);
+    return *this;
+  }
 
-// A column of a recording or a log as a read-only attribute (a numpy copy).
-template <typename Class, typename T>
-void column_property(py::class_<Class>& cls, const char* name, std::vector<T> Class::*member) {
-  cls.def_property_readonly(name,
-                            [member](const Class& object) { return to_array(object.*member); });
-}
+  void bind_columns(const char* doc) {
+    cls_.def(
+        "columns",
+        [getters = getters_](const Class& object) {
+          py::dict columns;
+          for (const auto& [name, get] : getters) {
+            columns[name] = get(object);
+          }
+          return columns;
+        },
+        doc);
+  }
+
+ private:
+  py::class_<Class>& cls_;
+  std::vector<std::pair<const char*, std::function<py::object(const Class&)>>> getters_;
+};
 
 py::object optional_meta(const std::optional<std::string>& value) {
   return value ? py::object(py::str(*value)) : py::object(py::none());
@@ -128,8 +133,6 @@ void bind_recordings(py::module_& m) {
           "meta",
           [](const io::Recording& r, const std::string& key) { return optional_meta(r.meta(key)); },
           py::arg("key"), "The first metadata value with this key, or None")
-      .def("columns", &recording_columns,
-           "Every column as a numpy array, by its CSV name (pandas.DataFrame(r.columns()))")
       .def("__len__", &io::Recording::size)
       .def(
           "save",
@@ -142,11 +145,14 @@ void bind_recordings(py::module_& m) {
       .def("__repr__", [](const io::Recording& r) {
         return fmt::format("<gearshift.Recording {} samples from {}>", r.size(), r.origin);
       });
-  column_property(recording, "time_s", &io::Recording::time_s);
-  column_property(recording, "selection_m", &io::Recording::selection_m);
-  column_property(recording, "engagement_m", &io::Recording::engagement_m);
-  column_property(recording, "force_selection_n", &io::Recording::force_selection_n);
-  column_property(recording, "force_engagement_n", &io::Recording::force_engagement_n);
+  Columns<io::Recording>(recording)
+      .add("time_s", &io::Recording::time_s)
+      .add("selection_m", &io::Recording::selection_m)
+      .add("engagement_m", &io::Recording::engagement_m)
+      .add("force_selection_n", &io::Recording::force_selection_n)
+      .add("force_engagement_n", &io::Recording::force_engagement_n)
+      .bind_columns(
+          "Every column as a numpy array, by its CSV name (pandas.DataFrame(r.columns()))");
 
   m.def(
       "read_recording",
@@ -168,7 +174,6 @@ void bind_recordings(py::module_& m) {
             return optional_meta(l.meta(key));
           },
           py::arg("key"), "The first provenance value with this key, or None")
-      .def("columns", &telemetry_columns, "Every column as a numpy array, by its CSV name")
       .def("to_recording", &report::to_recording,
            "The log as a Recording: measured knob position, the load cell's force")
       .def("__len__", &report::TelemetryLog::size)
@@ -176,16 +181,18 @@ void bind_recordings(py::module_& m) {
         return fmt::format("<gearshift.TelemetryLog {} cycles from {}>", l.size(), l.origin);
       });
   using report::TelemetryLog;
-  column_property(log, "time_s", &TelemetryLog::time_s);
-  column_property(log, "selection_m", &TelemetryLog::selection_m);
-  column_property(log, "engagement_m", &TelemetryLog::engagement_m);
-  column_property(log, "commanded_force_selection_n", &TelemetryLog::commanded_force_selection_n);
-  column_property(log, "commanded_force_engagement_n", &TelemetryLog::commanded_force_engagement_n);
-  column_property(log, "sensor_force_selection_n", &TelemetryLog::sensor_force_selection_n);
-  column_property(log, "sensor_force_engagement_n", &TelemetryLog::sensor_force_engagement_n);
-  column_property(log, "ramp_scale", &TelemetryLog::ramp_scale);
-  column_property(log, "fault", &TelemetryLog::fault);
-  column_property(log, "flags", &TelemetryLog::flags);
+  Columns<TelemetryLog>(log)
+      .add("time_s", &TelemetryLog::time_s)
+      .add("selection_m", &TelemetryLog::selection_m)
+      .add("engagement_m", &TelemetryLog::engagement_m)
+      .add("commanded_force_selection_n", &TelemetryLog::commanded_force_selection_n)
+      .add("commanded_force_engagement_n", &TelemetryLog::commanded_force_engagement_n)
+      .add("sensor_force_selection_n", &TelemetryLog::sensor_force_selection_n)
+      .add("sensor_force_engagement_n", &TelemetryLog::sensor_force_engagement_n)
+      .add("ramp_scale", &TelemetryLog::ramp_scale)
+      .add("fault", &TelemetryLog::fault)
+      .add("flags", &TelemetryLog::flags)
+      .bind_columns("Every column as a numpy array, by its CSV name");
 
   m.def(
       "read_telemetry",

@@ -14,6 +14,7 @@
 #include "bindings.hpp"
 #include "gearshift/core/input_error.hpp"
 #include "gearshift/core/stopped.hpp"
+#include "gearshift/core/text.hpp"
 
 namespace gearshift::python {
 namespace {
@@ -26,14 +27,6 @@ extern "C" void on_sigint(int /*signal*/) { g_interrupted.store(true); }
 bool on_main_thread() {
   const py::module_ threading = py::module_::import("threading");
   return threading.attr("current_thread")().is(threading.attr("main_thread")());
-}
-
-// The first line of a message, as the CLI prints it.
-std::string first_line(std::string text) {
-  if (const auto newline = text.find('\n'); newline != std::string::npos) {
-    text.resize(newline);
-  }
-  return text;
 }
 
 }  // namespace
@@ -110,7 +103,6 @@ py::list metadata_list(const std::vector<std::pair<std::string, std::string>>& m
 
 PYBIND11_MODULE(gearshift, module) {
   namespace py = pybind11;
-  using gearshift::python::first_line;
   module.doc() =
       "gearshift: recordings, gearbox profiles, fitting, extraction, validation and simulation "
       "of a haptic gearshift lever (docs/python.md)";
@@ -131,7 +123,7 @@ PYBIND11_MODULE(gearshift, module) {
       }
     } catch (const gearshift::InputError& error) {
       const auto type = py::reinterpret_borrow<py::object>(input_error);
-      py::object instance = type(first_line(error.what()));
+      py::object instance = type(gearshift::first_line(error.what()));
       instance.attr("where") = error.where();
       PyErr_SetObject(input_error.ptr(), instance.ptr());
     } catch (const gearshift::Stopped&) {

@@ -49,6 +49,15 @@ inline std::string one_line(std::string_view text) {
   return out;
 }
 
+// The first line of a message (an exception's what() may carry more): what
+// the CLI prints after "gearshift: error: " and the Python module raises.
+inline std::string first_line(std::string text) {
+  if (const auto newline = text.find('\n'); newline != std::string::npos) {
+    text.resize(newline);
+  }
+  return text;
+}
+
 // `value` for printing with `decimals` decimals: one that rounds to zero is
 // 0, so that it prints as "+0.00" or "0.00", never "-0.00".
 inline double printable(double value, int decimals) noexcept {

@@ -582,10 +582,10 @@ struct LiveSession::Impl {
       described.gearbox = profile_sources[g];
     }
     // log_provenance tells a file from a shipped name by the origin the
-    // loader gave the profile: a file's is the path it was read from.
+    // loader gave the profile: a file's is the path it was read from, and
+    // gearbox_source() made every file's source its absolute path.
     gearbox::GearboxProfile named = *profile;
-    const std::vector<std::string> shipped = io::embedded_gearbox_names();
-    if (std::find(shipped.begin(), shipped.end(), described.gearbox) == shipped.end()) {
+    if (std::filesystem::path(described.gearbox).is_absolute()) {
       named.origin = described.gearbox;
     }
     io::LogMetadata lines = log_provenance(described, model, rate_hz, &named, nullptr);
