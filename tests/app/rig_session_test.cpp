@@ -18,6 +18,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -45,6 +46,10 @@ constexpr const char* kSequence = "sequence:N,1,2,3,4,5,6,N,R,N";
 // Tolerances of a loaded test machine (see the header).
 constexpr const char* kLoadedMachine = " --stall-limit 0.1 --overrun-limit 50";
 constexpr const char* kLoadedMachineSilence = " --communication-timeout 0.1";
+// Of the 7 gears' peaks, how many a session must judge (the others fell
+// into a silence of the bus), and in how many sessions at most.
+constexpr std::size_t kGearsToJudge = 4;
+constexpr int kSessionsWhenLoaded = 3;
 
 std::string cli_path() { return GEARSHIFT_CLI_PATH; }
 
@@ -141,20 +146,10 @@ class RigOverVeth : public ::testing::Test {
 
 using RigSession = RigOverVeth;
 
-void expect_the_sequence_as_on_the_built_in_device(RigSession& test, int rate_hz) {
-  const std::string rate = std::to_string(rate_hz);
-  // The same session on the built-in device, in simulated time.
-  testing_support::CliOptions options;
-  options.timeout_s = kDeadlineS;
-  const CliResult reference = testing_support::run_process(
-      cli_path(),
-      {"simulate", "--device", "thesis-akd", "--gearbox", "c635", "--grip", "firm", "--maneuver",
-       kSequence, "--no-wait-for-knob", "--rate", rate, "--ripple-compensation", "off",
-       "--fault-dump", "none", "--json"},
-      test.dir(), options);
-  ASSERT_EQ(reference.status, 0) << reference.err;
-  const json expected = parse_json(reference.out);
-
+// One session through the sequence on the bus, checked against `expected`
+// (the built-in device's summary); returns how many gears' peaks it judged.
+std::size_t expect_one_session_as_on_the_built_in_device(RigSession& test, const json& expected,
+                                                         const std::string& rate) {
   // Both hands unpaced: the bus path is compared, not how each hand waited
   // for its knob (the rig's would wait on the wall clock, with its jitter).
   const CliResult run = test.on_rig(
@@ -162,7 +157,10 @@ void expect_the_sequence_as_on_the_built_in_device(RigSession& test, int rate_hz
       "exec \"$GEARSHIFT\" run --device ethercat:ecm0 --gearbox c635 --rate " + rate +
           " --duration 6 --fault-dump none --json" + kLoadedMachine + kLoadedMachineSilence);
   // The session's own summary says which check or fault gave a status 1.
-  ASSERT_EQ(run.status, 0) << run.err << run.out << test.rig_text();
+  EXPECT_EQ(run.status, 0) << run.err << run.out << test.rig_text();
+  if (run.status != 0) {
+    return 0;
+  }
   const json got = parse_json(run.out);
   EXPECT_EQ(got["fault"], "none") << got.dump(2);
   const std::vector<std::string> gears{"1", "2", "3", "4", "5", "6", "R"};
@@ -184,7 +182,7 @@ void expect_the_sequence_as_on_the_built_in_device(RigSession& test, int rate_hz
   // Each gear's peak as on the built-in device, but where a silence of a
   // millisecond and two cycles or more fell into the gear's shift: the hand then pushed on
   // unopposed, and the peak is the silence's as much as the rendering's. On
-  // this VM that is 0-2 gears of 7 in a run; at least 4 are judged.
+  // this VM that is 0-2 gears of 7 in a run; see kGearsToJudge.
   const auto silenced = got["gears_with_missed_readings"].get<std::vector<std::string>>();
   std::size_t judged = 0;
   for (const std::string& gear : gears) {
@@ -196,17 +194,51 @@ void expect_the_sequence_as_on_the_built_in_device(RigSession& test, int rate_hz
     const double on_bus = got["peak_engagement_force_n"][gear].get<double>();
     EXPECT_NEAR(on_bus, built_in, 0.05 * built_in) << "gear " << gear;
   }
-  EXPECT_GE(judged, 4U) << "the bus went silent for 1 ms and two cycles or more in the shifts into "
-                        << got["gears_with_missed_readings"].dump() << ": too loaded to judge\n"
-                        << context;
+  if (judged < kGearsToJudge) {
+    std::cout << "the bus went silent for 1 ms and two cycles or more in the shifts into "
+              << got["gears_with_missed_readings"].dump() << ": too loaded to judge\n"
+              << context << "\n";
+  }
   // The bus figures and the drives' states are in the summary.
   EXPECT_EQ(got["wkc_mismatches"], 0);
   EXPECT_TRUE(got["frames_lost"].is_number());
   EXPECT_GT(got["round_trip_us"]["p50"].get<double>(), 0.0);
-  ASSERT_EQ(got["bus"]["drives"].size(), 2U);
+  EXPECT_EQ(got["bus"]["drives"].size(), 2U);
+  EXPECT_EQ(got["bus"]["after_shutdown"]["drives"].size(), 2U);
   for (const json& drive : got["bus"]["after_shutdown"]["drives"]) {
     EXPECT_EQ(drive["state"], "switch_on_disabled") << drive.dump();
   }
+  return judged;
+}
+
+void expect_the_sequence_as_on_the_built_in_device(RigSession& test, int rate_hz) {
+  const std::string rate = std::to_string(rate_hz);
+  // The same session on the built-in device, in simulated time.
+  testing_support::CliOptions options;
+  options.timeout_s = kDeadlineS;
+  const CliResult reference = testing_support::run_process(
+      cli_path(),
+      {"simulate", "--device", "thesis-akd", "--gearbox", "c635", "--grip", "firm", "--maneuver",
+       kSequence, "--no-wait-for-knob", "--rate", rate, "--ripple-compensation", "off",
+       "--fault-dump", "none", "--json"},
+      test.dir(), options);
+  ASSERT_EQ(reference.status, 0) << reference.err;
+  const json expected = parse_json(reference.out);
+  // A session in which the VM silenced the bus during the shifts into most
+  // gears cannot judge their peaks (it still must pass every other check,
+  // and each peak it could judge): the test runs another, up to
+  // kSessionsWhenLoaded, until one judges kGearsToJudge gears (CI's ASan
+  // run at 4 kHz once judged 2 of 7: 83 missed readings in 24 065 cycles).
+  std::size_t most_judged = 0;
+  for (int session = 0; session < kSessionsWhenLoaded && most_judged < kGearsToJudge; ++session) {
+    most_judged =
+        std::max(most_judged, expect_one_session_as_on_the_built_in_device(test, expected, rate));
+    if (::testing::Test::HasFailure()) {
+      return;
+    }
+  }
+  EXPECT_GE(most_judged, kGearsToJudge)
+      << "in " << kSessionsWhenLoaded << " sessions: the machine is too loaded to judge";
 }
 
 TEST_F(RigSession, EveryGearInOrderAtFourKilohertzWithPeaksWithinFivePercentOfTheBuiltInDevice) {
