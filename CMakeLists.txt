@@ -47,6 +47,8 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
+# Header-only, used inside the calibration module's sources only.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 # The build flags of gearshift's own targets: never a usage requirement of a
 # library (a consumer keeps its own warnings and optimization flags).

@@ -37,6 +37,7 @@ void add_report_command(CLI::App& parent, Action& action);
 void add_ethercat_command(CLI::App& parent, Action& action);
 void add_rig_command(CLI::App& parent, Action& action);
 void add_run_command(CLI::App& parent, Action& action);
+void add_calibrate_command(CLI::App& parent, Action& action);
 
 // Runs a command's work on a bus: what the bus answered (ethercat::master::
 // Error, a corrupt SII) is one line "gearshift: bus error: ..." and exit

@@ -52,6 +52,7 @@ int run(int argc, char** argv) {
   Action action;
   add_simulate_command(app, action);
   add_run_command(app, action);
+  add_calibrate_command(app, action);
   add_device_command(app, action);
   add_gearbox_command(app, action);
   add_stability_command(app, action);

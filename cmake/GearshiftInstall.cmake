@@ -36,7 +36,7 @@ install(FILES ${PROJECT_BINARY_DIR}/gearshiftConfig.cmake
 # pkg-config: the static libraries from the top of the dependency graph down
 # (a static link resolves left to right), then what they need.
 set(GEARSHIFT_PC_LIBS "")
-set(GEARSHIFT_LINK_ORDER report serve rig validation extract session ethercat_device io fit
+set(GEARSHIFT_LINK_ORDER report serve rig validation extract session calibration ethercat_device io fit
     physics control stability render gearbox estimation sim device kinematics ethercat_sim
     ethercat_master realtime ethercat cia402 akd)
 foreach(module IN LISTS GEARSHIFT_LINK_ORDER)

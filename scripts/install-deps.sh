@@ -16,6 +16,8 @@ packages=(
   libgmock-dev
   libbenchmark-dev
   libfmt-dev
+  # Least squares and the matrix exponential of the calibration fits (header-only).
+  libeigen3-dev
   libcli11-dev
   libtomlplusplus-dev
   nlohmann-json3-dev

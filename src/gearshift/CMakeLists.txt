@@ -2,7 +2,7 @@
 #   core <- kinematics <- device <- sim
 #   core <- gearbox <- render <- stability;  core <- estimation
 #   device, render, stability, estimation <- control
-#   sim, control <- io <- session <- app (CLI)
+#   sim, control <- io <- calibration (procedures on a device) <- session <- app (CLI)
 #   core <- fit;  core <- physics (the lumped gearbox model behind the recorder)
 #   fit, io <- extract <- app
 #   core <- realtime <- control;  core <- ethercat (wire) <- ethercat_sim
@@ -63,6 +63,7 @@ target_link_libraries(gearshift_realtime PUBLIC gearshift_core Threads::Threads)
 add_subdirectory(sim)
 add_subdirectory(control)
 add_subdirectory(io)
+add_subdirectory(calibration)
 add_subdirectory(session)
 add_subdirectory(validation)
 add_subdirectory(ethercat)
@@ -105,7 +106,7 @@ target_compile_definitions(gearshift_report PUBLIC GEARSHIFT_VERSION="${PROJECT_
 # gearshift::<module> for one module and what it needs. Also the names of the
 # installed package's targets (cmake/GearshiftInstall.cmake).
 set(GEARSHIFT_MODULES core kinematics device estimation gearbox render stability fit physics
-    realtime sim control io session validation ethercat ethercat_master ethercat_sim cia402 akd
+    realtime sim control io calibration session validation ethercat ethercat_master ethercat_sim cia402 akd
     ethercat_device rig extract serve report)
 set(GEARSHIFT_MODULES ${GEARSHIFT_MODULES} PARENT_SCOPE)
 add_library(gearshift_all INTERFACE)

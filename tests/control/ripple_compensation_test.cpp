@@ -3,7 +3,7 @@
 // for an empty map, the guarded denominator, the speed fade-out, the
 // lookahead, the rotor-angle bookkeeping and input validation. The
 // identification on the simulated plant is in
-// tests/session/ripple_identification_test.cpp.
+// tests/calibration/ripple_identification_test.cpp.
 #include "gearshift/control/ripple_compensation.hpp"
 
 #include <cmath>

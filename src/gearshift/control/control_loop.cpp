@@ -58,6 +58,7 @@ ControlLoop::ControlLoop(device::Device& device, render::Renderer& renderer,
       limits_update_(config.limits),
       command_delay_cycles_(std::clamp(device.capabilities().command_delay_cycles, 0,
                                        static_cast<int>(kCommandHistorySlots) - 2)) {
+  envelope_.set_torque_coefficients(config_.torque_coefficient);
   if (!config_.ripple.empty()) {
     envelope_.set_ripple_compensator(&config_.ripple);
   }

@@ -75,6 +75,10 @@ struct ControlConfig {
   GravityCompensation gravity{};
   // Motor torque ripple and cogging feed-forward; the default is the identity.
   RippleCompensator ripple{};
+  // Per joint, the torque the drive applies per N*m commanded, as
+  // calibrated (gearshift calibrate torque): every command is divided by it
+  // before the clamp. 1: the preset's torque constant is right.
+  std::array<double, device::kAxisCount> torque_coefficient{1.0, 1.0};
   // A renderer swap blends the old force into the new one over this time.
   double swap_blend_s{0.05};
 };

@@ -166,6 +166,8 @@ EnvelopeOutput SafetyEnvelope::apply(const EnvelopeInput& in) noexcept {
   if (ripple_ != nullptr) {
     torque = ripple_->compensate(in.angles, in.joint_velocity_rad_s, torque, out.ramp_scale);
   }
+  // The drives apply c of each N*m commanded: command torque / c.
+  torque = {torque.x / torque_coefficient_[0], torque.y / torque_coefficient_[1]};
   // 2 (joints). Clamp joint torques to what the drives may deliver.
   out.torque_clamped = clamp_symmetric(torque.x, limits_.max_joint_torque_nm[0]);
   out.torque_clamped =
@@ -191,15 +193,24 @@ EnvelopeOutput SafetyEnvelope::apply(const EnvelopeInput& in) noexcept {
   // Report the knob force actually represented by the (possibly clamped or
   // slew-limited) command.
   if (out.torque_clamped || out.slew_limited) {
+    const Vec2 applied{torque.x * torque_coefficient_[0], torque.y * torque_coefficient_[1]};
     const Vec2 delivered =
         ripple_ != nullptr
-            ? ripple_->delivered_torque(in.angles, in.joint_velocity_rad_s, torque, out.ramp_scale)
-            : torque;
+            ? ripple_->delivered_torque(in.angles, in.joint_velocity_rad_s, applied, out.ramp_scale)
+            : applied;
     out.knob_force_n = lever_.knob_force_from_joint_torque(in.angles, delivered - gravity);
   } else {
     out.knob_force_n = force;
   }
   return out;
+}
+
+void SafetyEnvelope::set_torque_coefficients(
+    std::array<double, device::kAxisCount> coefficients) noexcept {
+  for (std::size_t i = 0; i < device::kAxisCount; ++i) {
+    const double c = coefficients[i];
+    torque_coefficient_[i] = std::isfinite(c) && c > 0.0 ? c : 1.0;
+  }
 }
 
 }  // namespace gearshift::control

@@ -116,6 +116,10 @@ class SafetyEnvelope {
   // the joint torques before their clamp, so the clamp bounds the final
   // command; it ramps in with the soft start. Must outlive the envelope.
   void set_ripple_compensator(const RippleCompensator* ripple) noexcept { ripple_ = ripple; }
+  // The drives' torque coefficients (applied / commanded, finite and
+  // positive; others are taken as 1): commands are divided by them before
+  // the joint clamp, which bounds what is commanded.
+  void set_torque_coefficients(std::array<double, device::kAxisCount> coefficients) noexcept;
 
   // New limits, taken at a cycle boundary (the loop's parameter swap).
   void set_limits(const SafetyLimits& limits) noexcept { limits_ = limits; }
@@ -125,6 +129,7 @@ class SafetyEnvelope {
   const kinematics::SphericalLever& lever_;
   SafetyLimits limits_;
   const RippleCompensator* ripple_{nullptr};
+  std::array<double, device::kAxisCount> torque_coefficient_{1.0, 1.0};
   bool armed_{false};
   bool ramp_started_{false};
   double ramp_start_s_{0.0};

@@ -32,6 +32,9 @@ struct AxisCapabilities {
   // (docs/stability.md). Zero when unknown, which is the conservative value.
   double viscous_damping_nm_s_per_rad{0.0};
   double coulomb_friction_nm{0.0};
+  // Bandwidth of the drive's closed current (torque) loop, a first-order
+  // lag; 0: unknown (taken as ideal).
+  double torque_bandwidth_hz{0.0};
 
   double rated_joint_torque_nm() const noexcept {
     return rated_motor_torque_nm * transmission_ratio;

@@ -1,9 +1,8 @@
 add_library(gearshift_session STATIC simulation_session.cpp stability_experiments.cpp
-  ripple_identification.cpp
   recorder.cpp live_session.cpp session_tracker.cpp
   penetration_attribution.cpp
   device_session.cpp ethercat_bus_device.cpp)
-target_link_libraries(gearshift_session PUBLIC gearshift_io gearshift_sim gearshift_control
+target_link_libraries(gearshift_session PUBLIC gearshift_io gearshift_calibration gearshift_sim gearshift_control
   gearshift_ethercat_device
   nlohmann_json::nlohmann_json fmt::fmt)
 # The version a telemetry log's provenance names (log_provenance).

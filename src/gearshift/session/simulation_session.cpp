@@ -13,6 +13,9 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "gearshift/calibration/bench.hpp"
+#include "gearshift/calibration/calibration_file.hpp"
+#include "gearshift/calibration/ripple_identification.hpp"
 #include "gearshift/control/drivers.hpp"
 #include "gearshift/core/input_error.hpp"
 #include "gearshift/device/fault_injector.hpp"
@@ -23,7 +26,6 @@
 #include "gearshift/io/gearbox_loader.hpp"
 #include "gearshift/io/gearbox_writer.hpp"
 #include "gearshift/kinematics/spherical_lever.hpp"
-#include "gearshift/session/ripple_identification.hpp"
 #include "gearshift/session/session_tracker.hpp"
 #include "gearshift/sim/hand.hpp"
 #include "gearshift/sim/shift_pattern.hpp"
@@ -376,6 +378,24 @@ sim::ShiftPattern shift_pattern_from(const gearbox::GearboxProfile& profile) {
   return pattern;
 }
 
+std::string resolve_ripple_mode(const std::string& mode,
+                                const calibration::Calibration* calibration, bool renders_gearbox,
+                                bool simulated) {
+  const bool has_map = calibration != nullptr && calibration->ripple.has_value();
+  if (mode == "calibration" && !has_map) {
+    throw InputError("--ripple-compensation",
+                     "calibration: expected a --calibration file with a [ripple] map (gearshift "
+                     "calibrate ripple)");
+  }
+  if (mode != "auto") {
+    return mode;
+  }
+  if (has_map) {
+    return "calibration";
+  }
+  return simulated && renders_gearbox ? "identify" : "off";
+}
+
 control::RippleCompensator make_ripple_compensator(const sim::LeverModel& model,
                                                    const std::string& mode, double rate_hz) {
   if (mode == "off") {
@@ -385,11 +405,12 @@ control::RippleCompensator make_ripple_compensator(const sim::LeverModel& model,
   control::RippleCompensatorConfig config;
   config.lookahead_s = control::recommended_lookahead_s(caps, 1.0 / rate_hz);
   if (mode == "model") {
-    return control::RippleCompensator(ripple_map_from_model(model), caps, config);
+    return control::RippleCompensator(calibration::ripple_map_from_model(model), caps, config);
   }
   if (mode != "identify") {
-    throw InputError("--ripple-compensation",
-                     "unknown mode '" + mode + "': expected off, identify, model or auto");
+    throw InputError(
+        "--ripple-compensation",
+        "unknown mode '" + mode + "': expected off, identify, model, calibration or auto");
   }
   // Calibrating is the slow part (sweeps of a few seconds of simulated
   // time): once per device and process. Not on any real-time path.
@@ -399,8 +420,8 @@ control::RippleCompensator make_ripple_compensator(const sim::LeverModel& model,
   auto found = cache.find(model.name);
   if (found == cache.end()) {
     // A separate calibration copy with its own noise seed.
-    sim::SimulatedLever calibration(model, 0x5eed);
-    found = cache.emplace(model.name, identify_ripple(calibration).map).first;
+    calibration::SimulatedBench bench(model, 0x5eed);
+    found = cache.emplace(model.name, calibration::identify_ripple(bench).map).first;
   }
   return control::RippleCompensator(found->second, caps, config);
 }
@@ -444,7 +465,14 @@ SimulationRig::SimulationRig(const sim::LeverModel& model, const SimulationOptio
                              double rate_hz, const gearbox::GearboxProfile* gearbox,
                              const sim::PlannerSettings& planner)
     : period_s_(1.0 / rate_hz) {
-  plant_ = std::make_unique<sim::SimulatedLever>(model, options.seed);
+  // A plant other than the preset's: its physics, the drives set up from
+  // the preset (what a wrong preset does to a real rig).
+  plant_ = std::make_unique<sim::SimulatedLever>(
+      options.plant.empty()
+          ? model
+          : calibration::plant_with_preset_drives(io::load_device_preset(options.plant, "--plant"),
+                                                  model, "--plant"),
+      options.seed);
   const std::vector<std::string> specs = !options.maneuver.empty() ? options.maneuver
                                          : gearbox != nullptr ? default_gearbox_maneuver(*gearbox)
                                                               : default_maneuver();
@@ -477,7 +505,18 @@ ControlStack::ControlStack(device::Device& device, const sim::LeverModel& model,
     renderer_ = std::make_unique<render::SpringWallRenderer>(
         options.spring_wall.value_or(default_renderer_params()));
   }
-  const device::DeviceCapabilities& caps = device.capabilities();
+  const calibration::DeviceCorrections corrections =
+      options.calibration ? calibration::corrections_from(*options.calibration)
+                          : calibration::DeviceCorrections{};
+  if (options.calibration) {
+    calibration::require_device(
+        *options.calibration, model.name,
+        options.calibration_path.empty() ? "--calibration" : options.calibration_path);
+  }
+  // The measured damping and friction replace the preset's in what the
+  // stability methods and the passivity bounds assume.
+  const device::DeviceCapabilities caps =
+      calibration::corrected_capabilities(device.capabilities(), corrections);
   const std::array<stability::AxisContext, 2> contexts = stability_axis_contexts(caps, rate_hz);
   const auto method_for = [&](const std::string& axis_spec, const char* option) {
     return parse_axis_method_spec(options, axis_spec, option, gearbox != nullptr);
@@ -504,9 +543,20 @@ ControlStack::ControlStack(device::Device& device, const sim::LeverModel& model,
   telemetry_ = std::make_unique<control::TelemetryRing>();
   control::ControlConfig config = make_control_config(model, caps, rate_hz);
   config.watchdog.communication_timeout_s = options.communication_timeout_s;
-  const std::string& ripple = options.ripple_compensation;
-  config.ripple = make_ripple_compensator(
-      model, ripple == "auto" ? (gearbox != nullptr ? "identify" : "off") : ripple, rate_hz);
+  if (corrections.gravity_mass_times_com_kg_m) {
+    // Only the product acts (kinematics::gravity_joint_torque is linear in it).
+    config.gravity = {true, *corrections.gravity_mass_times_com_kg_m, 1.0};
+  }
+  config.torque_coefficient = corrections.torque_coefficient;
+  const std::string ripple = resolve_ripple_mode(
+      options.ripple_compensation, options.calibration.get(), gearbox != nullptr, true);
+  if (ripple == "calibration") {
+    control::RippleCompensatorConfig ripple_config;
+    ripple_config.lookahead_s = control::recommended_lookahead_s(caps, 1.0 / rate_hz);
+    config.ripple = control::RippleCompensator(*corrections.ripple, caps, ripple_config);
+  } else {
+    config.ripple = make_ripple_compensator(model, ripple, rate_hz);
+  }
   loop_ = std::make_unique<control::ControlLoop>(
       device, *renderer_, *stability_,
       std::array<estimation::VelocityEstimator*, device::kAxisCount>{estimators_[0].get(),

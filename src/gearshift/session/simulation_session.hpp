@@ -13,6 +13,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "gearshift/calibration/calibration.hpp"
 #include "gearshift/control/control_loop.hpp"
 #include "gearshift/control/drivers.hpp"
 #include "gearshift/control/telemetry.hpp"
@@ -88,7 +89,24 @@ struct SimulationOptions {
   // The command that asked for the session, for the log's provenance lines
   // (the CLI gives its own); empty = not written.
   std::string command_line;
+  // A calibration of the device (calibration/calibration_file.hpp, loaded
+  // with --calibration): the rendering then uses its torque coefficient,
+  // gravity, damping and friction and its ripple map (apply_calibration);
+  // null: the preset's figures. calibration_path names it in the log.
+  std::shared_ptr<const calibration::Calibration> calibration;
+  std::string calibration_path;
+  // The simulated plant when it is not the preset's (a test of a wrong
+  // preset, calibration/bench.hpp plant_with_preset_drives); empty: the
+  // preset's own.
+  std::string plant;
 };
+
+// The ripple compensation `mode` becomes with `calibration` (may be null):
+// "auto" takes the calibration's map when it has one; "calibration"
+// without one is an InputError naming --ripple-compensation.
+std::string resolve_ripple_mode(const std::string& mode,
+                                const calibration::Calibration* calibration, bool renders_gearbox,
+                                bool simulated);
 
 // The compensator `mode` ("off", "identify", "model") gives for this device
 // at this rate; "identify" is computed once per device name and process.

@@ -118,6 +118,8 @@ void validate_axis(const AxisModel& axis) {
   }
   require_positive(p + "amplifier.bandwidth_hz", axis.amplifier.bandwidth_hz);
   require_non_negative(p + "amplifier.command_lsb_nm", axis.amplifier.command_lsb_nm);
+  require_non_negative(p + "amplifier.configured_torque_constant_nm_per_a",
+                       axis.amplifier.configured_torque_constant_nm_per_a);
 
   require_positive(p + "transmission.ratio", axis.transmission.ratio);
   require_non_negative(p + "transmission.pulley_inertia_kg_m2",
@@ -226,6 +228,7 @@ device::DeviceCapabilities LeverModel::capabilities() const {
     out.joint_max_rad = axis.limits.max_rad;
     out.viscous_damping_nm_s_per_rad = axis.friction.viscous_nm_s_per_rad;
     out.coulomb_friction_nm = axis.friction.coulomb_nm;
+    out.torque_bandwidth_hz = axis.amplifier.bandwidth_hz;
   }
   return caps;
 }

@@ -39,6 +39,12 @@ struct AmplifierParams {
   // Resolution of the torque reference (motor shaft), e.g. a 12-bit DAC over
   // +-peak, or the per-mille-of-rated unit of CiA 402 object 0x6071. 0 = exact.
   double command_lsb_nm{0.0};
+  // The torque constant the drive converts a torque command into current
+  // with (the AKD's MOTOR.KT, from the motor's nameplate or typed in); 0:
+  // the motor's own, exact. A drive configured with the wrong one applies
+  // Kt / configured_Kt of every command: the torque coefficient that
+  // `gearshift calibrate torque` measures (docs/calibration.md).
+  double configured_torque_constant_nm_per_a{0.0};
 };
 
 struct TransmissionParams {

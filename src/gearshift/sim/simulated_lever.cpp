@@ -75,6 +75,9 @@ SimulatedLever::SimulatedLever(const LeverModel& model, std::uint64_t seed, Plan
     AxisConstants& c = constants_[i];
     c.ratio = axis.transmission.ratio;
     c.torque_constant_nm_per_a = axis.motor.torque_constant_nm_per_a;
+    c.configured_torque_constant_nm_per_a = axis.amplifier.configured_torque_constant_nm_per_a > 0.0
+                                                ? axis.amplifier.configured_torque_constant_nm_per_a
+                                                : axis.motor.torque_constant_nm_per_a;
     c.peak_current_a = axis.amplifier.peak_current_a;
     c.command_lsb_nm = axis.amplifier.command_lsb_nm;
     c.bandwidth_rad_s = kTwoPi * axis.amplifier.bandwidth_hz;
@@ -396,7 +399,7 @@ void SimulatedLever::start_cycle(double dt_s) noexcept {
     if (c.command_lsb_nm > 0.0) {
       motor_nm = c.command_lsb_nm * std::round(motor_nm / c.command_lsb_nm);
     }
-    const double reference_a = enabled_ ? motor_nm / c.torque_constant_nm_per_a : 0.0;
+    const double reference_a = enabled_ ? motor_nm / c.configured_torque_constant_nm_per_a : 0.0;
     axis.saturated = std::abs(reference_a) > c.peak_current_a;
     axis.current_reference_a = std::clamp(reference_a, -c.peak_current_a, c.peak_current_a);
 

@@ -101,6 +101,7 @@ class SimulatedLever final : public device::Device {
   struct AxisConstants {
     double ratio{1.0};
     double torque_constant_nm_per_a{0.0};
+    double configured_torque_constant_nm_per_a{0.0};  // the drive's current conversion
     double peak_current_a{0.0};
     double command_lsb_nm{0.0};
     double bandwidth_rad_s{0.0};

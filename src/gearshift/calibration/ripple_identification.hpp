@@ -1,7 +1,8 @@
-// Identification of the motors' torque ripple and cogging on the simulated
-// lever (thesis 4.2.2.4; forward and reverse constant-velocity sweeps, as
-// docs/ripple-compensation.md describes). Non-real-time: runs its own stiff
-// joint-space position loop on a sim::SimulatedLever through the Device
+// Identification of the motors' torque ripple and cogging on a Bench
+// (thesis 4.2.2.4; forward and reverse constant-velocity sweeps, as
+// docs/ripple-compensation.md describes): `gearshift calibrate ripple`.
+// Non-real-time: runs its own stiff joint-space position loop
+// (calibration/sweep.hpp, with its safety supervisor) through the Device
 // interface (no operator, no hand), may allocate, and returns the harmonic
 // map the real-time control::RippleCompensator uses.
 //
@@ -37,11 +38,12 @@
 #include <cstddef>
 #include <vector>
 
+#include "gearshift/calibration/bench.hpp"
+#include "gearshift/calibration/sweep.hpp"
 #include "gearshift/control/ripple_compensation.hpp"
 #include "gearshift/sim/lever_model.hpp"
-#include "gearshift/sim/simulated_lever.hpp"
 
-namespace gearshift::session {
+namespace gearshift::calibration {
 
 struct RippleSweepOptions {
   // Candidate harmonic orders (cycles per motor revolution), fitted for both
@@ -68,6 +70,9 @@ struct RippleSweepOptions {
   // an encoder glitch: the loop uses the prediction and the fit drops it.
   double glitch_threshold_counts{100.0};
   int acceleration_half_window{10};  // samples either side of the central second difference
+  // Measured torque coefficients (applied / commanded), divided out of every
+  // command (calibrate torque); 1: the preset's torque constant is right.
+  std::array<double, device::kAxisCount> torque_coefficient{1.0, 1.0};
 };
 
 struct AxisRippleFit {
@@ -94,17 +99,24 @@ struct RippleIdentification {
   std::array<AxisRippleFit, device::kAxisCount> fits{};
 };
 
-// Runs the sweeps on `lever` (enables it, attaches its own bias load,
-// detaches it and disables the lever at the end; the lever keeps the final
-// state) and fits the map. With `compensator`, the loop's torque passes
+// Runs the sweeps on `bench` (enables the device, hangs the bias weights as
+// its fixture, removes them and disables the device at the end, zero torque
+// first; the lever keeps the final state) and fits the map. Aborts as
+// run_schedule does (Aborted: the knob grabbed, the motion out of its
+// envelope, a device fault, `stop`). With `compensator`, the loop's torque passes
 // through it before it is written and the fit sees the loop's own command:
 // the result is then the ripple and cogging that remain after compensation
 // (how the residual is judged). Throws InputError("ripple identification", ...) on
 // invalid options (orders not positive whole numbers or more than
 // control::kMaxRippleHarmonics, equal bias levels, ...).
-RippleIdentification identify_ripple(sim::SimulatedLever& lever,
-                                     const RippleSweepOptions& options = {},
-                                     const control::RippleCompensator* compensator = nullptr);
+RippleIdentification identify_ripple(Bench& bench, const RippleSweepOptions& options = {},
+                                     const control::RippleCompensator* compensator = nullptr,
+                                     const SafetySettings& safety = {},
+                                     const std::atomic<bool>* stop = nullptr);
+
+// RMS over a rotor revolution of the periodic torque a map describes at a
+// torque level: cogging(phi) + torque x ripple(phi), on a grid.
+double periodic_rms(const control::AxisRippleMap& map, double torque_nm);
 
 // The distinct orders of an axis model's ripple and cogging, ascending.
 std::vector<double> distinct_harmonic_orders(const sim::AxisModel& axis);
@@ -119,4 +131,4 @@ control::RippleMap ripple_map_from_model(const sim::LeverModel& model);
 // measures), from initial_count.
 std::array<double, device::kAxisCount> rotor_offsets_from_model(const sim::LeverModel& model);
 
-}  // namespace gearshift::session
+}  // namespace gearshift::calibration

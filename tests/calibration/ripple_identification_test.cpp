@@ -9,7 +9,7 @@
 // test model with other orders, another ratio and an encoder register that
 // wraps during the sweeps. Figures are printed and recorded as test
 // properties (ctest --output-on-failure / the XML report show them).
-#include "gearshift/session/ripple_identification.hpp"
+#include "gearshift/calibration/ripple_identification.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -26,7 +26,7 @@
 #include "gearshift/sim/simulated_lever.hpp"
 #include "sim/test_models.hpp"
 
-namespace gearshift::session {
+namespace gearshift::calibration {
 namespace {
 
 constexpr double kMapErrorBound = 0.10;   // assumption
@@ -78,19 +78,6 @@ double residual_fraction(const sim::AxisModel& axis, std::size_t index,
   return std::sqrt(compensated_sq / raw_sq);
 }
 
-// RMS over a rotor revolution of the periodic torque a map describes at a
-// torque level: cogging(phi) + torque * ripple(phi), on a grid.
-double periodic_rms(const control::AxisRippleMap& map, double torque_nm) {
-  constexpr int kPoints = 4096;
-  double sum_sq = 0.0;
-  for (int k = 0; k < kPoints; ++k) {
-    const double phi = kTwoPi * k / kPoints;
-    const double e = map.cogging_nm.evaluate(phi) + torque_nm * map.ripple.evaluate(phi);
-    sum_sq += e * e;
-  }
-  return std::sqrt(sum_sq / kPoints);
-}
-
 double relative_error(const control::HarmonicSeries& identified,
                       const control::HarmonicSeries& truth) {
   return control::rms_difference(identified, truth) / truth.rms();
@@ -118,7 +105,7 @@ class ThesisAkdRipple : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     model_ = new sim::LeverModel(io::load_device_preset("thesis-akd"));
-    lever_ = new sim::SimulatedLever(*model_, kSeed);
+    lever_ = new SimulatedBench(*model_, kSeed);
     identification_ = new RippleIdentification(identify_ripple(*lever_));
   }
   static void TearDownTestSuite() {
@@ -132,7 +119,7 @@ class ThesisAkdRipple : public ::testing::Test {
   }
 
   static inline sim::LeverModel* model_ = nullptr;
-  static inline sim::SimulatedLever* lever_ = nullptr;
+  static inline SimulatedBench* lever_ = nullptr;
   static inline RippleIdentification* identification_ = nullptr;
 };
 
@@ -170,8 +157,8 @@ TEST_F(ThesisAkdRipple, IdentifiedMapMatchesThePresetsHarmonicsWithinTenPercentR
 }
 
 TEST_F(ThesisAkdRipple, CompensationLeavesAtMostTwentyPercentOfThePeriodicTorque) {
-  control::RippleCompensator compensator =
-      aligned_compensator(identification_->map, *lever_, control::RippleCompensatorConfig{});
+  control::RippleCompensator compensator = aligned_compensator(
+      identification_->map, lever_->lever(), control::RippleCompensatorConfig{});
   for (std::size_t i = 0; i < device::kAxisCount; ++i) {
     const double residual = residual_fraction(model_->axes[i], i, compensator, torque_levels(i));
     report("thesis-akd." + model_->axes[i].name + ".residual_periodic_torque", residual);
@@ -185,10 +172,10 @@ TEST_F(ThesisAkdRipple, CompensatedSweepsNeedAtMostTwentyPercentOfThePeriodicEff
   // forward (looked up one command delay ahead) and identify what the loop
   // still has to fight.
   control::RippleCompensatorConfig config;
-  config.lookahead_s =
-      control::recommended_lookahead_s(lever_->capabilities(), 1.0 / model_->default_rate_hz);
+  config.lookahead_s = control::recommended_lookahead_s(lever_->lever().capabilities(),
+                                                        1.0 / model_->default_rate_hz);
   const control::RippleCompensator compensator =
-      aligned_compensator(identification_->map, *lever_, config);
+      aligned_compensator(identification_->map, lever_->lever(), config);
   const RippleIdentification residual = identify_ripple(*lever_, {}, &compensator);
   for (std::size_t i = 0; i < device::kAxisCount; ++i) {
     double residual_sq = 0.0;
@@ -227,13 +214,14 @@ TEST(RippleIdentification, CompensatingWithTheModelsOwnMapLeavesNoPeriodicEffort
   // offset, cogging scaled to the joint): the model's exact map, fed
   // forward, must leave only the identification's own error floor.
   const sim::LeverModel model = io::load_device_preset("thesis-akd");
-  sim::SimulatedLever lever(model, kSeed + 2);
+  SimulatedBench bench(model, kSeed + 2);
+  sim::SimulatedLever& lever = bench.lever();
   const control::RippleMap truth = ripple_map_from_model(model);
   control::RippleCompensatorConfig config;
   config.lookahead_s =
       control::recommended_lookahead_s(lever.capabilities(), 1.0 / model.default_rate_hz);
   const control::RippleCompensator compensator = aligned_compensator(truth, lever, config);
-  const RippleIdentification residual = identify_ripple(lever, {}, &compensator);
+  const RippleIdentification residual = identify_ripple(bench, {}, &compensator);
   for (std::size_t i = 0; i < device::kAxisCount; ++i) {
     const double bias = residual.fits[i].bias_torque_nm[1];
     const double fraction =
@@ -256,10 +244,11 @@ TEST(RippleIdentification, RecoversATestModelWithOtherOrdersRatioAndAWrappingReg
   }
   model.axes[0].encoder.initial_count = 2147483647LL - 20000;  // wraps at +0.015 rad
   model.axes[1].encoder.initial_count = -5000;                 // negative register values
-  sim::SimulatedLever lever(model, kSeed + 3);
+  SimulatedBench bench(model, kSeed + 3);
+  sim::SimulatedLever& lever = bench.lever();
   RippleSweepOptions options;
   options.orders = {6.0, 12.0, 18.0, 24.0, 48.0};
-  const RippleIdentification identification = identify_ripple(lever, options);
+  const RippleIdentification identification = identify_ripple(bench, options);
   // The lever is handed back switched off, without the bias fixture.
   device::DeviceReading after{};
   lever.read(after);
@@ -293,7 +282,7 @@ TEST(RippleIdentification, RecoversATestModelWithOtherOrdersRatioAndAWrappingReg
 
 TEST(RippleIdentification, RejectsOptionsThatCannotIdentifyTheMapWithInputError) {
   const sim::LeverModel model = io::load_device_preset("thesis-akd");
-  sim::SimulatedLever lever(model, kSeed);
+  SimulatedBench lever(model, kSeed);
   const auto rejects = [&](const RippleSweepOptions& options, const std::string& key) {
     try {
       identify_ripple(lever, options);
@@ -324,9 +313,9 @@ TEST(RippleIdentification, RejectsOptionsThatCannotIdentifyTheMapWithInputError)
   rejects(no_range, "range_fraction");
   // Nothing ran: the lever was never enabled.
   device::DeviceReading reading{};
-  lever.read(reading);
+  lever.device().read(reading);
   EXPECT_FALSE(reading.axes[0].status.enabled);
 }
 
 }  // namespace
-}  // namespace gearshift::session
+}  // namespace gearshift::calibration

@@ -1,4 +1,4 @@
-#include "gearshift/session/ripple_identification.hpp"
+#include "gearshift/calibration/ripple_identification.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +13,7 @@
 #include "gearshift/kinematics/spherical_lever.hpp"
 #include "gearshift/sim/knob_load.hpp"
 
-namespace gearshift::session {
+namespace gearshift::calibration {
 namespace {
 
 const char* const kWhere = "ripple identification";
@@ -23,206 +23,6 @@ std::string number(double value) {
   std::snprintf(buffer, sizeof(buffer), "%.17g", value);
   return buffer;
 }
-
-// ---------------------------------------------------------------------------
-// The sweep schedule: segments of equal timing for both axes.
-
-struct Reference {
-  double position_rad{0.0};
-  double velocity_rad_s{0.0};
-  double acceleration_rad_s2{0.0};
-};
-
-// Rest at `from` -> half-cosine velocity ramp -> cruise -> ramp down -> rest at
-// `to`. A hold is from == to.
-struct Motion {
-  double from_rad{0.0};
-  double to_rad{0.0};
-  double ramp_s{0.0};
-  double cruise_s{0.0};
-
-  double duration_s() const noexcept { return 2.0 * ramp_s + cruise_s; }
-  // Cruise speed (signed): the distance is covered in cruise + one ramp.
-  double cruise_velocity() const noexcept {
-    const double time = cruise_s + ramp_s;
-    return time > 0.0 ? (to_rad - from_rad) / time : 0.0;
-  }
-
-  Reference at(double tau_s) const noexcept {
-    const double v = cruise_velocity();
-    const double tau = std::clamp(tau_s, 0.0, duration_s());
-    if (v == 0.0) {
-      return {from_rad, 0.0, 0.0};
-    }
-    const double w = ramp_s > 0.0 ? kPi / ramp_s : 0.0;
-    if (tau < ramp_s) {  // v(tau) = v (1 - cos(w tau)) / 2
-      return {from_rad + 0.5 * v * (tau - std::sin(w * tau) / w),
-              0.5 * v * (1.0 - std::cos(w * tau)), 0.5 * v * w * std::sin(w * tau)};
-    }
-    const double ramp_distance = 0.5 * v * ramp_s;
-    if (tau < ramp_s + cruise_s) {
-      return {from_rad + ramp_distance + v * (tau - ramp_s), v, 0.0};
-    }
-    const double back = duration_s() - tau;  // mirror image of the first ramp
-    return {to_rad - 0.5 * v * (back - std::sin(w * back) / w),
-            0.5 * v * (1.0 - std::cos(w * back)), -0.5 * v * w * std::sin(w * back)};
-  }
-};
-
-struct Segment {
-  double start_s{0.0};
-  std::array<Motion, device::kAxisCount> motion{};
-  std::array<double, device::kAxisCount> bias_from_nm{};
-  std::array<double, device::kAxisCount> bias_to_nm{};
-  int bias_level{-1};  // >= 0 on a sweep
-  int direction{0};    // +1 forward, -1 reverse, 0 move or hold
-  double settle_s{0.0};
-
-  double duration_s() const noexcept { return motion[0].duration_s(); }
-  double end_s() const noexcept { return start_s + duration_s(); }
-  double bias_nm(std::size_t axis, double time_s) const noexcept {
-    const double duration = duration_s();
-    const double s = duration > 0.0 ? smoothstep((time_s - start_s) / duration) : 1.0;
-    return bias_from_nm[axis] + (bias_to_nm[axis] - bias_from_nm[axis]) * s;
-  }
-  // Recorded while at constant velocity, after the integrator settled.
-  bool records(double time_s) const noexcept {
-    const Motion& m = motion[0];
-    return direction != 0 && time_s >= start_s + m.ramp_s + settle_s &&
-           time_s <= start_s + m.ramp_s + m.cruise_s;
-  }
-};
-
-// The test fixture: a constant joint torque on each axis (a weight over a
-// pulley on a real bench). The knob force is chosen so that the plant's
-// J^T F gives exactly that joint torque at the knob's current pose.
-class BiasTorqueLoad final : public sim::KnobLoad {
- public:
-  explicit BiasTorqueLoad(const kinematics::LeverGeometry& geometry) : lever_(geometry) {}
-
-  void follow(const Segment* segment) noexcept { segment_ = segment; }
-
-  Vec2 knob_force_n(const sim::KnobKinematics& knob) noexcept override {
-    if (segment_ == nullptr) {
-      return {};
-    }
-    const Vec2 torque_nm{segment_->bias_nm(0, knob.time_s), segment_->bias_nm(1, knob.time_s)};
-    return lever_.knob_force_from_joint_torque(lever_.joint_angles_from_knob(knob.position_m),
-                                               torque_nm);
-  }
-  double attached_mass_kg() const noexcept override { return 0.0; }
-
- private:
-  kinematics::SphericalLever lever_;
-  const Segment* segment_{nullptr};
-};
-
-// ---------------------------------------------------------------------------
-// Dense least squares: min |A x - b| by Householder QR on unit-norm columns.
-
-class LeastSquares {
- public:
-  LeastSquares(std::size_t rows, std::size_t cols) : rows_(rows), cols_(cols), a_(rows * cols) {
-    b_.resize(rows);
-  }
-  double& at(std::size_t row, std::size_t col) { return a_[col * rows_ + row]; }
-  double& rhs(std::size_t row) { return b_[row]; }
-
-  // Returns x, and the residual RMS in `residual_rms`. Throws InputError when
-  // the columns are (numerically) dependent.
-  std::vector<double> solve(double& residual_rms) const {
-    std::vector<double> a = a_;
-    std::vector<double> b = b_;
-    const std::vector<double> original_b = b_;
-    std::vector<double> scale(cols_, 1.0);
-    for (std::size_t j = 0; j < cols_; ++j) {
-      double norm_sq = 0.0;
-      for (std::size_t i = 0; i < rows_; ++i) {
-        norm_sq += a[j * rows_ + i] * a[j * rows_ + i];
-      }
-      if (!(norm_sq > 0.0)) {
-        throw InputError(kWhere, "the sweep data leave a fitted term undetermined (column " +
-                                     std::to_string(j) + " is zero); widen range_fraction");
-      }
-      scale[j] = 1.0 / std::sqrt(norm_sq);
-      for (std::size_t i = 0; i < rows_; ++i) {
-        a[j * rows_ + i] *= scale[j];
-      }
-    }
-    // Householder: column j is reflected onto e_j.
-    std::vector<double> diagonal(cols_);
-    for (std::size_t j = 0; j < cols_; ++j) {
-      double* col = &a[j * rows_];
-      double norm_sq = 0.0;
-      for (std::size_t i = j; i < rows_; ++i) {
-        norm_sq += col[i] * col[i];
-      }
-      const double norm = std::sqrt(norm_sq);
-      if (!(norm > 1e-9)) {
-        throw InputError(kWhere,
-                         "the sweep data cannot separate the fitted terms (rank deficient at "
-                         "column " +
-                             std::to_string(j) +
-                             "); use distinct bias levels, a wider range_fraction or fewer orders");
-      }
-      const double alpha = col[j] > 0.0 ? -norm : norm;
-      diagonal[j] = alpha;
-      col[j] -= alpha;  // v = x - alpha e_j, stored in place
-      // |v|^2 = |x|^2 - 2 alpha x_j + alpha^2, with x_j = col[j] + alpha.
-      const double v_norm_sq = norm_sq - 2.0 * alpha * (col[j] + alpha) + alpha * alpha;
-      if (v_norm_sq > 0.0) {
-        for (std::size_t k = j + 1; k < cols_; ++k) {
-          double* other = &a[k * rows_];
-          double dot = 0.0;
-          for (std::size_t i = j; i < rows_; ++i) {
-            dot += col[i] * other[i];
-          }
-          const double f = 2.0 * dot / v_norm_sq;
-          for (std::size_t i = j; i < rows_; ++i) {
-            other[i] -= f * col[i];
-          }
-        }
-        double dot = 0.0;
-        for (std::size_t i = j; i < rows_; ++i) {
-          dot += col[i] * b[i];
-        }
-        const double f = 2.0 * dot / v_norm_sq;
-        for (std::size_t i = j; i < rows_; ++i) {
-          b[i] -= f * col[i];
-        }
-      }
-    }
-    // Back substitution R x = Q^T b (R's diagonal in `diagonal`, above it in a).
-    std::vector<double> x(cols_);
-    for (std::size_t jj = cols_; jj-- > 0;) {
-      double sum = b[jj];
-      for (std::size_t k = jj + 1; k < cols_; ++k) {
-        sum -= a[k * rows_ + jj] * x[k];
-      }
-      x[jj] = sum / diagonal[jj];
-    }
-    for (std::size_t j = 0; j < cols_; ++j) {
-      x[j] *= scale[j];
-    }
-    double sum_sq = 0.0;
-    for (std::size_t i = 0; i < rows_; ++i) {
-      double fitted = 0.0;
-      for (std::size_t j = 0; j < cols_; ++j) {
-        fitted += a_[j * rows_ + i] * x[j];
-      }
-      const double r = original_b[i] - fitted;
-      sum_sq += r * r;
-    }
-    residual_rms = rows_ > 0 ? std::sqrt(sum_sq / static_cast<double>(rows_)) : 0.0;
-    return x;
-  }
-
- private:
-  std::size_t rows_;
-  std::size_t cols_;
-  std::vector<double> a_;  // column-major
-  std::vector<double> b_;
-};
 
 // ---------------------------------------------------------------------------
 
@@ -278,15 +78,6 @@ void validate(const RippleSweepOptions& o) {
           "acceleration_half_window: expected a whole number in [1, 1000], got " +
               std::to_string(o.acceleration_half_window));
 }
-
-// One recorded cycle of one axis.
-struct AxisLog {
-  std::vector<double> angle_rad;      // as used by the loop (glitches replaced)
-  std::vector<double> command_nm;     // the loop's torque (before any compensation)
-  std::vector<std::uint8_t> glitch;   // reading rejected
-  std::vector<std::int32_t> segment;  // index into the schedule
-  std::vector<std::uint8_t> records;  // inside a segment's recording window
-};
 
 struct PassSample {
   double angle_rad{0.0};
@@ -345,7 +136,9 @@ control::AxisRippleMap fit_axis(const std::array<AveragedLevel, 2>& levels,
   const double centre = 0.5 * (report.sweep_min_rad + report.sweep_max_rad);
   const double half = std::max(0.5 * (report.sweep_max_rad - report.sweep_min_rad), 1e-9);
 
-  LeastSquares ls(rows, cols);
+  std::vector<double> matrix(rows * cols, 0.0);
+  std::vector<double> rhs(rows, 0.0);
+  const auto at = [&](std::size_t r, std::size_t c) -> double& { return matrix[c * rows + r]; };
   std::size_t row = 0;
   for (std::size_t j = 0; j < levels.size(); ++j) {
     const AveragedLevel& level = levels[j];
@@ -355,25 +148,26 @@ control::AxisRippleMap fit_axis(const std::array<AveragedLevel, 2>& levels,
       const double x = (theta - centre) / half;
       double power = 1.0;
       for (std::size_t p = 0; p < poly_terms; ++p) {
-        ls.at(row, j * poly_terms + p) = power;  // -L_j(theta)
+        at(row, j * poly_terms + p) = power;  // -L_j(theta)
         power *= x;
       }
       const double phi = ratio * theta + rotor_offset_rad;
       for (std::size_t k = 0; k < n_orders; ++k) {
         const double s = std::sin(orders[k] * phi);
         const double c = std::cos(orders[k] * phi);
-        ls.at(row, cogging_col + 2 * k) = -s;  // - cogging(phi)
-        ls.at(row, cogging_col + 2 * k + 1) = -c;
-        ls.at(row, ripple_col + 2 * k) = -u * s;  // - u ripple(phi)
-        ls.at(row, ripple_col + 2 * k + 1) = -u * c;
+        at(row, cogging_col + 2 * k) = -s;  // - cogging(phi)
+        at(row, cogging_col + 2 * k + 1) = -c;
+        at(row, ripple_col + 2 * k) = -u * s;  // - u ripple(phi)
+        at(row, ripple_col + 2 * k + 1) = -u * c;
       }
       if (options.fit_inertia) {
-        ls.at(row, inertia_col) = level.acceleration_rad_s2[g];  // + J a
+        at(row, inertia_col) = level.acceleration_rad_s2[g];  // + J a
       }
-      ls.rhs(row) = u;
+      rhs[row] = u;
     }
   }
-  const std::vector<double> x = ls.solve(report.residual_rms_nm);
+  const std::vector<double> x =
+      least_squares(matrix, rhs, rows, cols, kWhere, report.residual_rms_nm, nullptr);
   report.inertia_kg_m2 = options.fit_inertia ? x[inertia_col] : 0.0;
 
   std::vector<control::RippleHarmonic> cogging;
@@ -389,6 +183,17 @@ control::AxisRippleMap fit_axis(const std::array<AveragedLevel, 2>& levels,
 }
 
 }  // namespace
+
+double periodic_rms(const control::AxisRippleMap& map, double torque_nm) {
+  constexpr int kPoints = 4096;
+  double sum_sq = 0.0;
+  for (int k = 0; k < kPoints; ++k) {
+    const double phi = kTwoPi * k / kPoints;
+    const double e = map.cogging_nm.evaluate(phi) + torque_nm * map.ripple.evaluate(phi);
+    sum_sq += e * e;
+  }
+  return std::sqrt(sum_sq / kPoints);
+}
 
 std::vector<double> distinct_harmonic_orders(const sim::AxisModel& axis) {
   std::vector<double> orders;
@@ -447,11 +252,12 @@ control::RippleMap ripple_map_from_model(const sim::LeverModel& model) {
   return map;
 }
 
-RippleIdentification identify_ripple(sim::SimulatedLever& lever, const RippleSweepOptions& options,
-                                     const control::RippleCompensator* compensator) {
+RippleIdentification identify_ripple(Bench& bench, const RippleSweepOptions& options,
+                                     const control::RippleCompensator* compensator,
+                                     const SafetySettings& safety, const std::atomic<bool>* stop) {
   validate(options);
-  const sim::LeverModel& model = lever.model();
-  const device::DeviceCapabilities& caps = lever.capabilities();
+  const sim::LeverModel& model = bench.preset();
+  const device::DeviceCapabilities& caps = bench.device().capabilities();
   const double rate_hz = options.rate_hz > 0.0 ? options.rate_hz : model.default_rate_hz;
   const double period_s = 1.0 / rate_hz;
   const int delay = std::max(caps.command_delay_cycles, 0);
@@ -470,113 +276,64 @@ RippleIdentification identify_ripple(sim::SimulatedLever& lever, const RippleSwe
     result.fits[i].orders = orders[i];
   }
 
-  BiasTorqueLoad load(model.geometry);
-  // The lever must never keep a pointer to the local load, even if
-  // something below throws: detach and switch off on every way out.
-  struct Release {
-    explicit Release(sim::SimulatedLever& device) : lever(device) {}
-    Release(const Release&) = delete;
-    Release& operator=(const Release&) = delete;
-    sim::SimulatedLever& lever;
-    ~Release() {
-      lever.write(device::TorqueCommand{});
-      lever.disable();
-      lever.attach_load(nullptr);
-    }
-  };
-  std::optional<Release> switch_off;
-  lever.attach_load(&load);
-  switch_off.emplace(lever);
-  lever.enable();
   device::DeviceReading reading{};
-  lever.read(reading);
-
-  // Loop design per axis: PID + feed-forward with the closed-loop poles at
-  // s = -w0 (triple): J s^3 + Kd s^2 + Kp s + Ki = J (s + w0)^3.
-  struct AxisLoop {
-    double inertia{0.0};
-    double kp{0.0};
-    double kd{0.0};
-    double ki{0.0};
-    double glitch_rad{0.0};
-    double angle{0.0};  // filtered
-    double velocity{0.0};
-    double integral{0.0};
-    int rejected_in_row{0};
-    double limit_nm{0.0};
-  };
-  const double w0 = kTwoPi * options.loop_bandwidth_hz;
-  std::array<AxisLoop, device::kAxisCount> loops{};
+  bench.device().read(reading);
   std::array<double, device::kAxisCount> sweep_lo{};
   std::array<double, device::kAxisCount> sweep_hi{};
   std::array<std::array<double, 2>, device::kAxisCount> bias_nm{};
   for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-    const sim::AxisModel& axis = model.axes[i];
-    AxisLoop& loop = loops[i];
-    loop.inertia = axis.joint_inertia_kg_m2();
-    loop.kd = 3.0 * loop.inertia * w0;
-    loop.kp = 3.0 * loop.inertia * w0 * w0;
-    loop.ki = loop.inertia * w0 * w0 * w0;
-    loop.glitch_rad = options.glitch_threshold_counts * caps.axes[i].joint_resolution_rad();
-    loop.angle = reading.axes[i].angle_rad;
-    loop.limit_nm = caps.axes[i].peak_joint_torque_nm();
-
-    const double centre = 0.5 * (axis.limits.min_rad + axis.limits.max_rad);
-    const double half = 0.5 * options.range_fraction * (axis.limits.max_rad - axis.limits.min_rad);
-    sweep_lo[i] = centre - half;
-    sweep_hi[i] = centre + half;
+    const AxisSpan span = usable_span(model, i, options.range_fraction);
+    sweep_lo[i] = span.lo_rad;
+    sweep_hi[i] = span.hi_rad;
     for (std::size_t j = 0; j < 2; ++j) {
       bias_nm[i][j] = options.bias_fraction_of_rated[j] * caps.axes[i].rated_joint_torque_nm();
     }
     result.fits[i].bias_torque_nm = bias_nm[i];
-    result.rotor_offset_rad[i] =
-        std::remainder(control::rotor_angle_from_counts(reading.axes[i].raw_counts,
-                                                        caps.axes[i].encoder_counts_per_motor_rev) -
-                           caps.axes[i].transmission_ratio * reading.axes[i].angle_rad,
-                       kTwoPi);
   }
+  const auto bias = [&](std::size_t level) {
+    return Fixture::joint_torque({bias_nm[0][level], bias_nm[1][level]});
+  };
 
   // Schedule: move to the low end while the bias ramps in; per bias level a
   // forward and a reverse sweep; between levels the bias changes at rest.
-  std::vector<Segment> schedule;
-  double t = lever.time_s();
-  const auto add = [&](Segment segment) {
-    segment.start_s = t;
-    t += segment.duration_s();
-    schedule.push_back(segment);
-  };
+  Schedule schedule(bench.time_s());
   {
     Segment move;
     for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-      move.motion[i] = {loops[i].angle, sweep_lo[i], 2.0 * options.ramp_s, options.bias_ramp_s};
-      move.bias_to_nm[i] = bias_nm[i][0];
+      move.motion[i] = {reading.axes[i].angle_rad, sweep_lo[i], 2.0 * options.ramp_s,
+                        options.bias_ramp_s};
     }
-    add(move);
+    move.fixture = bias(0);
+    move.ramps_bias = true;
+    move.feed_forward_fixture = true;
+    schedule.add(move);
   }
-  for (int level = 0; level < 2; ++level) {
+  for (std::size_t level = 0; level < 2; ++level) {
     if (level > 0) {
       Segment change;
       for (std::size_t i = 0; i < device::kAxisCount; ++i) {
         change.motion[i] = {sweep_lo[i], sweep_lo[i], 0.5 * options.bias_ramp_s,
                             options.bias_ramp_s};
         change.bias_from_nm[i] = bias_nm[i][0];
-        change.bias_to_nm[i] = bias_nm[i][1];
       }
-      add(change);
+      change.fixture = bias(1);
+      change.ramps_bias = true;
+      change.feed_forward_fixture = true;
+      schedule.add(change);
     }
     for (const int direction : {+1, -1}) {
       Segment sweep;
-      sweep.bias_level = level;
+      sweep.level = static_cast<int>(level);
       sweep.direction = direction;
       sweep.settle_s = options.settle_s;
       for (std::size_t i = 0; i < device::kAxisCount; ++i) {
         const double from = direction > 0 ? sweep_lo[i] : sweep_hi[i];
         const double to = direction > 0 ? sweep_hi[i] : sweep_lo[i];
         sweep.motion[i] = {from, to, options.ramp_s, options.pass_duration_s};
-        sweep.bias_from_nm[i] = bias_nm[i][static_cast<std::size_t>(level)];
-        sweep.bias_to_nm[i] = sweep.bias_from_nm[i];
       }
-      add(sweep);
+      sweep.fixture = bias(level);
+      sweep.feed_forward_fixture = true;
+      schedule.add(sweep);
     }
   }
   {
@@ -586,96 +343,48 @@ RippleIdentification identify_ripple(sim::SimulatedLever& lever, const RippleSwe
                            options.bias_ramp_s};
       release.bias_from_nm[i] = bias_nm[i][1];
     }
-    add(release);
+    release.fixture = Fixture::joint_torque({});
+    release.ramps_bias = true;
+    release.feed_forward_fixture = true;
+    schedule.add(release);
   }
+  const std::vector<Segment>& segments = schedule.segments();
   for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-    result.fits[i].sweep_speed_rad_s = std::abs(schedule[1].motion[i].cruise_velocity());
+    result.fits[i].sweep_speed_rad_s = std::abs(segments[1].motion[i].cruise_velocity());
   }
 
-  // Run the loop.
-  const double start_s = lever.time_s();
-  const auto cycles = static_cast<std::size_t>(std::ceil((t - start_s) / period_s));
-  std::array<AxisLog, device::kAxisCount> logs;
-  for (AxisLog& log : logs) {
-    log.angle_rad.reserve(cycles);
-    log.command_nm.reserve(cycles);
-    log.glitch.reserve(cycles);
-    log.segment.reserve(cycles);
-    log.records.reserve(cycles);
+  LoopSettings loop;
+  loop.rate_hz = rate_hz;
+  loop.bandwidth_hz = options.loop_bandwidth_hz;
+  loop.glitch_threshold_counts = options.glitch_threshold_counts;
+  Corrections corrections;
+  corrections.ripple = compensator;
+  corrections.torque_coefficient = options.torque_coefficient;
+  SafetySettings safe = safety;
+  // The sweeps use range_fraction of each joint's range, the weights the
+  // loop opposes ask for up to half the rated torque on top.
+  safe.range_fraction = std::max(safe.range_fraction, options.range_fraction);
+  const SweepLog sweep_log = run_schedule(bench, schedule, loop, safe, corrections, "ripple", stop);
+  const std::size_t cycles = sweep_log.size();
+  for (std::size_t i = 0; i < device::kAxisCount; ++i) {
+    result.fits[i].glitches = sweep_log.glitches[i];
+    result.rotor_offset_rad[i] = sweep_log.rotor_offset_rad[i];
   }
-  std::size_t segment_index = 0;
-  for (std::size_t k = 0; k < cycles; ++k) {
-    if (k > 0) {
-      lever.read(reading);
-    }
-    const double now = lever.time_s();
-    while (segment_index + 1 < schedule.size() && now >= schedule[segment_index].end_s()) {
-      ++segment_index;
-    }
-    const Segment& segment = schedule[segment_index];
-    load.follow(&segment);
-
-    device::TorqueCommand command{};
-    Vec2 desired{};
-    Vec2 measured_velocity{};
-    for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-      AxisLoop& loop = loops[i];
-      const Reference ref = segment.motion[i].at(now - segment.start_s);
-      // Glitch rejection: a reading far from the prediction is replaced by
-      // it (encoder spikes last one sample; three in a row are believed).
-      bool glitch = false;
-      if (k > 0) {
-        const double predicted = loop.angle + loop.velocity * period_s;
-        const double measured = reading.axes[i].angle_rad;
-        glitch = !(std::abs(measured - predicted) <= loop.glitch_rad) && loop.rejected_in_row < 2;
-        const double angle = glitch ? predicted : measured;
-        loop.rejected_in_row = glitch ? loop.rejected_in_row + 1 : 0;
-        loop.velocity = (angle - loop.angle) / period_s;
-        loop.angle = angle;
-      }
-      if (glitch) {
-        ++result.fits[i].glitches;
-      }
-      const double error = ref.position_rad - loop.angle;
-      loop.integral += error * period_s;
-      double torque = -segment.bias_nm(i, now) + loop.inertia * ref.acceleration_rad_s2 +
-                      loop.kp * error + loop.kd * (ref.velocity_rad_s - loop.velocity) +
-                      loop.ki * loop.integral;
-      torque = std::clamp(torque, -loop.limit_nm, loop.limit_nm);
-      (i == 0 ? desired.x : desired.y) = torque;
-      (i == 0 ? measured_velocity.x : measured_velocity.y) = loop.velocity;
-
-      AxisLog& log = logs[i];
-      log.angle_rad.push_back(loop.angle);
-      log.command_nm.push_back(torque);
-      log.glitch.push_back(glitch ? 1 : 0);
-      log.segment.push_back(static_cast<std::int32_t>(segment_index));
-      log.records.push_back(segment.records(now) ? 1 : 0);
-    }
-    const Vec2 written =
-        compensator != nullptr
-            ? compensator->compensate({loops[0].angle, loops[1].angle}, measured_velocity, desired)
-            : desired;
-    command.joint_torque_nm = {written.x, written.y};
-    lever.write(command);
-    lever.advance(period_s);
-  }
-  switch_off.reset();
 
   // Fit per axis.
   const auto m = static_cast<std::size_t>(options.acceleration_half_window);
   const double window_s = static_cast<double>(m) * period_s;
   for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-    const AxisLog& log = logs[i];
+    const AxisLog& log = sweep_log.axes[i];
     AxisRippleFit& report = result.fits[i];
     // [level][direction] passes.
     std::array<std::array<std::vector<PassSample>, 2>, 2> passes;
     for (std::size_t k = m + static_cast<std::size_t>(delay) + 1; k + m < cycles; ++k) {
-      if (log.records[k] == 0 || log.glitch[k] != 0 || log.glitch[k - m] != 0 ||
+      if (sweep_log.records[k] == 0 || log.glitch[k] != 0 || log.glitch[k - m] != 0 ||
           log.glitch[k + m] != 0) {
         continue;
       }
-      const Segment& segment = schedule[static_cast<std::size_t>(log.segment[k])];
+      const Segment& segment = segments[static_cast<std::size_t>(sweep_log.segment[k])];
       // The command acting around t_k: written d cycles earlier, held over
       // the cycle before and after the sample.
       const double torque = 0.5 * (log.command_nm[k - static_cast<std::size_t>(delay) - 1] +
@@ -683,7 +392,7 @@ RippleIdentification identify_ripple(sim::SimulatedLever& lever, const RippleSwe
       const double acceleration =
           (log.angle_rad[k + m] - 2.0 * log.angle_rad[k] + log.angle_rad[k - m]) /
           (window_s * window_s);
-      passes[static_cast<std::size_t>(segment.bias_level)][segment.direction > 0 ? 0 : 1].push_back(
+      passes[static_cast<std::size_t>(segment.level)][segment.direction > 0 ? 0 : 1].push_back(
           {log.angle_rad[k], torque, acceleration});
     }
     std::array<AveragedLevel, 2> levels;
@@ -731,4 +440,4 @@ RippleIdentification identify_ripple(sim::SimulatedLever& lever, const RippleSwe
   return result;
 }
 
-}  // namespace gearshift::session
+}  // namespace gearshift::calibration
