@@ -43,6 +43,8 @@ struct CalibrateArgs {
 // the loop, far below what hurts a hand).
 constexpr ValueRange kTorqueFraction{.min = 0.05, .max = 0.5};
 constexpr ValueRange kRate{.min = 100.0, .max = 10000.0, .unit = "Hz"};
+// A string and a pulley hold grams to kilograms at a knob (assumption).
+constexpr ValueRange kMass{.min = 0.005, .max = 5.0, .unit = "kg"};
 
 std::string utc_now() {
   const std::time_t now = std::time(nullptr);
@@ -183,6 +185,13 @@ void print(const calibration::Calibration& c, const std::vector<calibration::Pro
 
 }  // namespace
 
+std::shared_ptr<const calibration::Calibration> load_calibration_option(const std::string& path) {
+  if (path.empty()) {
+    return nullptr;
+  }
+  return std::make_shared<const calibration::Calibration>(calibration::load_calibration(path));
+}
+
 void add_calibrate_command(CLI::App& parent, Action& action) {
   auto args = std::make_shared<CalibrateArgs>();
   CLI::App* cmd = parent.add_subcommand(
@@ -244,6 +253,7 @@ void add_calibrate_command(CLI::App& parent, Action& action) {
         require_in_range("--rate", args->rate_hz, kRate);
       }
       require_in_range("--torque-limit", args->torque_fraction, kTorqueFraction);
+      require_in_range("--mass", args->mass_kg, kMass);
       io::CommandFiles files;
       files.named_input(args->device);
       files.named_input(args->plant);

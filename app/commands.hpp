@@ -4,11 +4,13 @@
 
 #include <atomic>
 #include <functional>
+#include <memory>
 #include <string>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "gearshift/calibration/calibration.hpp"
 #include "gearshift/core/input_error.hpp"
 #include "gearshift/core/value_range.hpp"
 
@@ -98,6 +100,16 @@ inline std::string fault_dump_path(const std::string& given, const std::string& 
   }
   return log_path.empty() ? std::string("gearshift-fault.csv") : log_path + ".fault.csv";
 }
+
+// --calibration FILE on the commands that run a session (simulate, run,
+// serve): the device's calibration (docs/calibration.md).
+inline CLI::Option* add_calibration_option(CLI::App* cmd, std::string& path) {
+  return cmd->add_option("--calibration", path,
+                         "A calibration file of this device (gearshift calibrate): the rendering "
+                         "uses its torque coefficient, gravity, damping, friction and ripple map");
+}
+// The calibration at `path` (empty: none); InputError naming the file.
+std::shared_ptr<const calibration::Calibration> load_calibration_option(const std::string& path);
 
 // Exit statuses shared by all commands.
 inline constexpr int kExitOk = 0;

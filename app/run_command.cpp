@@ -128,8 +128,11 @@ void add_run_command(CLI::App& parent, Action& action) {
   cmd->add_option("--estimator", args->options.estimator, "Velocity estimator (docs/stability.md)")
       ->default_str("bd");
   cmd->add_option("--ripple-compensation", args->options.ripple_compensation,
-                  "Motor ripple and cogging feed-forward: off, or model (the preset's map)")
-      ->default_str("off");
+                  "Motor ripple and cogging feed-forward: off, model (the preset's map), "
+                  "calibration (the --calibration file's), auto (the calibration's if it has "
+                  "one, else off)")
+      ->default_str("auto");
+  add_calibration_option(cmd, args->options.calibration_path);
   cmd->add_option("--priority", args->options.realtime_priority,
                   "SCHED_FIFO priority of the control thread, 1..99")
       ->default_str("80");
@@ -161,9 +164,13 @@ void add_run_command(CLI::App& parent, Action& action) {
       io::CommandFiles files;
       files.named_input(args->options.preset);
       files.named_input(args->options.gearbox);
+      if (!args->options.calibration_path.empty()) {
+        files.input(args->options.calibration_path);
+      }
       files.output_file(args->options.log_path, "--log");
       files.output_file(args->options.fault_dump_path, "--fault-dump");
       files.check(args->force);
+      args->options.calibration = load_calibration_option(args->options.calibration_path);
       return run_on_bus([&] {
         const session::DeviceSessionResult result =
             session::run_device_session(args->options, &g_stop_requested);

@@ -176,6 +176,9 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
     files.named_input(args.options.preset);
   }
   files.named_input(args.options.gearbox);
+  if (!args.options.calibration_path.empty()) {
+    files.input(args.options.calibration_path);
+  }
   files.output_file(args.summary_json, "--summary-json");
   // The first fault's dump; later ones are numbered and never replace a
   // file that exists unless --force (LiveOptions::replace_fault_dumps).
@@ -196,6 +199,7 @@ int run_serve(ServeArgs& args, bool duration_given, bool token_given) {
   args.options.replace_fault_dumps = args.force;
   args.options.fault_dump_origin = "serve";
   args.options.command_line = command_line();
+  args.options.calibration = load_calibration_option(args.options.calibration_path);
 
   session::LiveSession live(args.options);
   if (!args.log.empty()) {
@@ -327,6 +331,7 @@ void add_serve_command(CLI::App& parent, Action& action) {
                       ") or a preset TOML file: the built-in simulated lever; or "
                       "ethercat:IFNAME: drives on a bus with --preset (docs/hardware.md)")
       ->default_str(std::string(io::kDefaultDevicePreset));
+  add_calibration_option(cmd, args->options.calibration_path);
   cmd->add_option("--preset", args->options.preset,
                   "With --device ethercat:IFNAME: the lever's preset (geometry, transmission, "
                   "limits); default thesis-akd");

@@ -185,7 +185,9 @@ void add_simulate_command(CLI::App& parent, Action& action) {
                       "maneuver then shifts through every gear");
   cmd->add_option("--ripple-compensation", args->options.ripple_compensation,
                   "Motor ripple and cogging feed-forward: off, identify (calibration sweeps "
-                  "first), model (the plant's own map), auto (identify with --gearbox)")
+                  "first), model (the plant's own map), calibration (the --calibration file's "
+                  "map), auto (the calibration's map if it has one, else identify with "
+                  "--gearbox)")
       ->default_str("auto");
   // The CLI's operator paces itself to the knob by default (SimulationOptions
   // says why the library's does not).
@@ -226,6 +228,11 @@ void add_simulate_command(CLI::App& parent, Action& action) {
                   "(docs/safety.md)")
       ->default_str("0.01")
       ->needs(realtime_flag);
+  add_calibration_option(cmd, args->options.calibration_path);
+  cmd->add_option("--plant", args->options.plant,
+                  "The lever the simulation runs when the preset is not its truth (a test of a "
+                  "wrong preset and its calibration; the drives take the preset's torque "
+                  "constant)");
   cmd->add_flag("--json", args->json, "Print one JSON object on stdout instead of the summary");
   add_force_flag(cmd, args->force);
 
@@ -245,6 +252,10 @@ void add_simulate_command(CLI::App& parent, Action& action) {
       io::CommandFiles files;
       files.named_input(args->options.device);
       files.named_input(args->options.gearbox);
+      files.named_input(args->options.plant);
+      if (!args->options.calibration_path.empty()) {
+        files.input(args->options.calibration_path);
+      }
       files.output_file(args->options.log_path, "--log");
       files.output_file(args->options.fault_dump_path, "--fault-dump");
       files.check(args->force);
@@ -255,6 +266,7 @@ void add_simulate_command(CLI::App& parent, Action& action) {
         realtime.cpu = args->options.realtime_cpu;
         realtime::validate(realtime);
       }
+      args->options.calibration = load_calibration_option(args->options.calibration_path);
       const session::SimulationResult result =
           session::run_simulation(args->options, &g_stop_requested);
       if (args->json) {

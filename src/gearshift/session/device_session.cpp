@@ -88,12 +88,14 @@ void validate(const DeviceSessionOptions& options) {
   if (options.max_consecutive_overruns < 0) {
     throw InputError("--overrun-limit", "expected 0 (never) or a positive number of overruns");
   }
-  if (options.ripple_compensation != "off" && options.ripple_compensation != "model") {
+  const std::string& ripple = options.ripple_compensation;
+  if (ripple != "off" && ripple != "model" && ripple != "calibration" && ripple != "auto") {
     throw InputError("--ripple-compensation",
-                     "expected off or model on a bus device (identification runs on the "
-                     "simulated lever only), got '" +
-                         options.ripple_compensation + "'");
+                     "expected off, model, calibration or auto on a bus device (identification "
+                     "runs on the simulated lever only), got '" +
+                         ripple + "'");
   }
+  resolve_ripple_mode(ripple, options.calibration.get(), true, false);
 }
 
 SimulationOptions control_options(const DeviceSessionOptions& options) {
@@ -102,7 +104,10 @@ SimulationOptions control_options(const DeviceSessionOptions& options) {
   out.selection_stability = options.selection_stability;
   out.engagement_stability = options.engagement_stability;
   out.estimator = options.estimator;
-  out.ripple_compensation = options.ripple_compensation;
+  out.ripple_compensation = resolve_ripple_mode(
+      options.ripple_compensation, options.calibration.get(), true, /*simulated=*/false);
+  out.calibration = options.calibration;
+  out.calibration_path = options.calibration_path;
   out.communication_timeout_s = options.communication_timeout_s;
   out.gearbox = options.gearbox;
   out.command_line = options.command_line;

@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "gearshift/calibration/calibration.hpp"
 #include "gearshift/render/gearbox_renderer.hpp"
 #include "gearshift/session/bus_device.hpp"
 #include "gearshift/session/simulation_session.hpp"
@@ -44,9 +45,13 @@ struct DeviceSessionOptions {
   std::string selection_stability;
   std::string engagement_stability;
   std::string estimator{"bd"};
-  // "off" or "model" (the preset's map); the identification sweeps run on
-  // the simulated lever only.
-  std::string ripple_compensation{"off"};
+  // "off", "model" (the preset's map), "calibration" (the calibration's
+  // map) or "auto" (the calibration's when it has one, else off); the
+  // identification sweeps of `simulate` run on the simulated lever only.
+  std::string ripple_compensation{"auto"};
+  // The device's calibration (SimulationOptions::calibration); null: none.
+  std::shared_ptr<const calibration::Calibration> calibration;
+  std::string calibration_path;
   // The drives' torque limit (0x6072) and the envelope's, as a fraction of
   // the preset's peak torque: a first enable on a new rig at 0.1.
   double torque_limit{1.0};

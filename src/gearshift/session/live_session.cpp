@@ -571,7 +571,9 @@ struct LiveSession::Impl {
       const std::lock_guard<std::mutex> lock(command_mutex);
       described.stability = stability_spec;
     }
-    described.ripple_compensation = rig ? "auto" : "off";
+    described.ripple_compensation =
+        resolve_ripple_mode("auto", options.calibration.get(), true, rig != nullptr);
+    described.calibration_path = options.calibration_path;
     described.realtime = true;  // the wall clock
     std::shared_ptr<const gearbox::GearboxProfile> profile;
     {
@@ -718,11 +720,14 @@ LiveSession::LiveSession(const LiveOptions& options) : impl_(std::make_unique<Im
   rig_options.grip = options.grip;
   rig_options.seed = options.seed;
   rig_options.stability = options.stability;  // InputError("--method") when bad
+  rig_options.calibration = options.calibration;
+  rig_options.calibration_path = options.calibration_path;
   rig_options.gearbox = options.gearbox;
   if (on_bus) {
     // A person (or a rig) holds the knob; the preset's map is the only
     // ripple compensation a bus device has (identification needs the plant).
-    rig_options.ripple_compensation = "off";
+    rig_options.ripple_compensation =
+        resolve_ripple_mode("auto", options.calibration.get(), true, /*simulated=*/false);
     stability::parse_method_spec(options.stability, "--method");
     check_communication_timeout(options.communication_timeout_s, s.rate_hz);
     rig_options.communication_timeout_s = options.communication_timeout_s;

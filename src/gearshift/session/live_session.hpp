@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "gearshift/calibration/calibration.hpp"
 #include "gearshift/control/fault.hpp"
 #include "gearshift/control/timing_stats.hpp"
 #include "gearshift/core/vec.hpp"
@@ -209,6 +210,9 @@ struct LiveOptions {
   // at this path, later ones numbered (FILE-2.csv, FILE-3.csv, ...). A
   // numbered file that exists already is skipped unless replace_fault_dumps.
   // The stop that ends the session (StopRequested) leaves none. Empty: none.
+  // The device's calibration (SimulationOptions::calibration); null: none.
+  std::shared_ptr<const calibration::Calibration> calibration;
+  std::string calibration_path;
   std::string fault_dump_path;
   bool replace_fault_dumps{false};
   // Copied into each dump's header (e.g. "serve").

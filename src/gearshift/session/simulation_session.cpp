@@ -29,6 +29,7 @@
 #include "gearshift/session/session_tracker.hpp"
 #include "gearshift/sim/hand.hpp"
 #include "gearshift/sim/shift_pattern.hpp"
+#include "gearshift/stability/passivity_check.hpp"
 
 namespace gearshift::session {
 namespace {
@@ -378,6 +379,34 @@ sim::ShiftPattern shift_pattern_from(const gearbox::GearboxProfile& profile) {
   return pattern;
 }
 
+std::array<AxisAssumptions, device::kAxisCount> device_assumptions(
+    const device::DeviceCapabilities& preset, const calibration::Calibration* calibration,
+    double rate_hz) {
+  const calibration::DeviceCorrections corrections =
+      calibration != nullptr ? calibration::corrections_from(*calibration)
+                             : calibration::DeviceCorrections{};
+  const device::DeviceCapabilities caps = calibration::corrected_capabilities(preset, corrections);
+  const std::array<stability::AxisContext, 2> contexts = stability_axis_contexts(caps, rate_hz);
+  const double radius_m = caps.geometry.radius_m();
+  std::array<AxisAssumptions, device::kAxisCount> out{};
+  for (std::size_t i = 0; i < device::kAxisCount; ++i) {
+    AxisAssumptions& a = out[i];
+    a.torque_coefficient = corrections.torque_coefficient[i];
+    a.damping_n_s_per_m = contexts[i].device_damping_n_s_per_m;
+    a.coulomb_n = caps.axes[i].coulomb_friction_nm / radius_m;
+    stability::PassivityQuery query;
+    query.device_damping_n_s_per_m = a.damping_n_s_per_m;
+    query.rate_hz = rate_hz;
+    query.coulomb_friction_n = a.coulomb_n;
+    query.resolution_m = contexts[i].resolution_m;
+    query.delay_cycles = caps.command_delay_cycles;
+    const stability::PassivityReport report = stability::check_passivity(query);
+    a.largest_passive_wall_n_per_m = report.binding_max_stiffness_n_per_m;
+    a.passive_wall_limit = report.binding_limit_name;
+  }
+  return out;
+}
+
 std::string resolve_ripple_mode(const std::string& mode,
                                 const calibration::Calibration* calibration, bool renders_gearbox,
                                 bool simulated) {
@@ -585,6 +614,13 @@ void check_control_options(const SimulationOptions& options, const device::Devic
   for (const device::AxisCapabilities& axis : caps.axes) {
     estimation::parse_estimator_spec(options.estimator, "--estimator", axis.joint_resolution_rad());
   }
+  if (options.calibration) {
+    calibration::require_device(
+        *options.calibration, caps.name,
+        options.calibration_path.empty() ? "--calibration" : options.calibration_path);
+  }
+  resolve_ripple_mode(options.ripple_compensation, options.calibration.get(), renders_gearbox,
+                      true);
 }
 
 SimulationRig::~SimulationRig() = default;
@@ -690,6 +726,16 @@ io::LogMetadata log_provenance(const SimulationOptions& options, const sim::Leve
                      axis_method_spec(options, options.engagement_stability, renders_gearbox));
   lines.emplace_back("estimator", options.estimator);
   lines.emplace_back("ripple_compensation", options.ripple_compensation);
+  if (options.calibration) {
+    lines.emplace_back("calibration",
+                       options.calibration_path.empty()
+                           ? std::string("(in memory)")
+                           : std::filesystem::absolute(options.calibration_path).string());
+    lines.emplace_back("calibration_date", options.calibration->date);
+  }
+  if (!options.plant.empty()) {
+    lines.emplace_back("plant", options.plant);
+  }
   lines.emplace_back("rate_hz", fmt::format("{:g}", rate_hz));
   lines.emplace_back("clock", options.realtime ? "wall clock (real time)" : "simulated");
   if (maneuver != nullptr) {
@@ -747,6 +793,9 @@ SimulationResult run_simulation(const SimulationOptions& options, const std::ato
   SimulationResult result{};
   result.device = model.name;
   result.device_description = model.description;
+  result.assumed = device_assumptions(model.capabilities(), options.calibration.get(), rate_hz);
+  result.calibration_path = options.calibration_path;
+  result.plant = options.plant;
   result.grip = options.grip;
   result.selection_stability =
       axis_method_spec(options, options.selection_stability, profile.has_value());
@@ -900,8 +949,22 @@ nlohmann::json to_json(const SimulationResult& r) {
                      {"peak_commanded_force_n", s.peak_commanded_force_n},
                      {"peak_operator_force_n", s.peak_operator_force_n}});
   }
+  nlohmann::json assumed = nlohmann::json::object();
+  for (std::size_t i = 0; i < device::kAxisCount; ++i) {
+    const AxisAssumptions& a = r.assumed[i];
+    assumed[i == 0 ? "selection" : "engagement"] = {
+        {"torque_coefficient", a.torque_coefficient},
+        {"damping_n_s_per_m", a.damping_n_s_per_m},
+        {"coulomb_n", a.coulomb_n},
+        {"largest_passive_wall_n_per_m", a.largest_passive_wall_n_per_m},
+        {"passive_wall_limit", a.passive_wall_limit}};
+  }
+  assumed["calibration"] =
+      r.calibration_path.empty() ? nlohmann::json() : nlohmann::json(r.calibration_path);
+  assumed["plant"] = r.plant.empty() ? nlohmann::json() : nlohmann::json(r.plant);
   return {
       {"device", r.device},
+      {"device_assumed", assumed},
       {"grip", r.grip},
       {"stability", {{"selection", r.selection_stability}, {"engagement", r.engagement_stability}}},
       {"maneuver", r.maneuver},

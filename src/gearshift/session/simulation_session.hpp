@@ -359,6 +359,23 @@ SessionChecks judge_session(double requested_force_n, double delivered_force_n,
 // One line naming the first failed check and its figures, empty when all pass.
 std::string failed_check_message(const SessionChecks& checks);
 
+// What the control side assumes of one axis of the device (the preset's
+// figures, or the calibration's where one is loaded), at the knob: the
+// torque coefficient the commands are divided by, the device's damping and
+// Coulomb friction, and the stiffest wall these make passive at the rate
+// (stability::check_passivity's binding limit with B = 0: Colgate's 2 b / T,
+// the quantization bound 2 f_c / Delta or the delay's rule of thumb).
+struct AxisAssumptions {
+  double torque_coefficient{1.0};
+  double damping_n_s_per_m{0.0};
+  double coulomb_n{0.0};
+  double largest_passive_wall_n_per_m{0.0};
+  std::string passive_wall_limit;
+};
+std::array<AxisAssumptions, device::kAxisCount> device_assumptions(
+    const device::DeviceCapabilities& preset, const calibration::Calibration* calibration,
+    double rate_hz);
+
 struct SimulationResult {
   std::string device;
   std::string device_description;
@@ -398,6 +415,11 @@ struct SimulationResult {
   SessionChecks checks{};
   // Measured knob position every kPathSampleS, for the summary's map.
   std::vector<Vec2> knob_path_m;
+  // What the rendering assumed of the device, and the calibration and the
+  // simulated plant when they were given.
+  std::array<AxisAssumptions, device::kAxisCount> assumed{};
+  std::string calibration_path;
+  std::string plant;
 };
 
 inline constexpr double kPathSampleS = 0.005;
