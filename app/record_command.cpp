@@ -68,6 +68,11 @@ void add_record_command(CLI::App& parent, Action& action) {
   }
   cmd->add_option("--grip", args->options.grip, "Operator grip preset: " + grips)
       ->default_str(args->options.grip);
+  cmd->add_option("--speed-variation", args->options.speed_variation,
+                  "Trial-to-trial spread of the operator's move speeds, a relative half range "
+                  "in [0, 0.9] (passes at different speeds are what stability identify "
+                  "--recording fits the damping from)")
+      ->default_str("0.15");
   cmd->add_option("--force-noise-n", args->options.force_noise_n,
                   "Load cell noise: Gaussian standard deviation per axis, N (0: none)")
       ->default_str("1.5");

@@ -14,8 +14,11 @@
 
 #include "commands.hpp"
 #include "gearshift/core/input_error.hpp"
+#include "gearshift/extract/damping_from_recordings.hpp"
 #include "gearshift/io/command_files.hpp"
 #include "gearshift/io/device_preset.hpp"
+#include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/io/recording.hpp"
 #include "gearshift/session/simulation_session.hpp"
 #include "gearshift/session/stability_experiments.hpp"
 #include "gearshift/sim/hand.hpp"
@@ -477,6 +480,56 @@ void add_check(CLI::App* parent, Action& action) {
   });
 }
 
+// stability identify --recording: the per-gear damping fitted from
+// recordings (extract/damping_from_recordings.hpp).
+int identify_from_recordings(const std::vector<std::string>& paths, const std::string& gearbox,
+                             bool json) {
+  io::CommandFiles files;
+  for (const std::string& path : paths) {
+    files.input(path);
+  }
+  files.named_input(gearbox);
+  files.check(false);
+  const gearbox::GearboxProfile pattern = io::load_gearbox_profile(gearbox, "--gearbox");
+  std::vector<io::Recording> recordings;
+  for (const std::string& path : paths) {
+    recordings.push_back(io::read_recording(path, &g_stop_requested));
+  }
+  const std::vector<extract::RecordedGearDamping> gears =
+      extract::identify_damping_from_recordings(recordings, pattern, {}, &g_stop_requested);
+  std::string spec = "adaptive";
+  char separator = ':';
+  for (const extract::RecordedGearDamping& g : gears) {
+    spec += fmt::format("{}g{}={}", separator, g.index, std::max(0.0, g.fit.damping_n_s_per_m));
+    separator = ',';
+  }
+  if (json) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const extract::RecordedGearDamping& g : gears) {
+      list.push_back({{"gear", g.gear},
+                      {"context", g.index},
+                      {"damping_n_s_per_m", g.fit.damping_n_s_per_m},
+                      {"mass_kg", g.fit.mass_kg},
+                      {"r_squared", g.fit.r_squared},
+                      {"samples", g.fit.samples},
+                      {"engagements", g.repetitions}});
+    }
+    std::puts(
+        nlohmann::json{{"gears", list}, {"method", spec}, {"recordings", paths}}.dump(2).c_str());
+  } else {
+    fmt::print("  {:<4} {:>7} {:>14} {:>10} {:>10} {:>9} {:>12}\n", "gear", "context", "B [N s/m]",
+               "mass [kg]", "r^2", "samples", "engagements");
+    for (const extract::RecordedGearDamping& g : gears) {
+      fmt::print("  {:<4} {:>7} {:>14.2f} {:>10.3f} {:>10.3f} {:>9} {:>12}\n", g.gear, g.index,
+                 g.fit.damping_n_s_per_m, g.fit.mass_kg, g.fit.r_squared, g.fit.samples,
+                 g.repetitions);
+    }
+    fmt::print("\n  --method {}\n", spec);
+  }
+  std::fflush(stdout);
+  return kExitOk;
+}
+
 void add_identify(CLI::App* parent, Action& action) {
   auto options = std::make_shared<session::SimulationOptions>();
   auto json = std::make_shared<bool>(false);
@@ -488,9 +541,20 @@ void add_identify(CLI::App* parent, Action& action) {
   cmd->add_option("--grip", options->grip, "Grip preset")->default_str("firm");
   cmd->add_option("--device", options->device, "Device preset name or TOML file");
   cmd->add_option("--seed", options->seed, "Noise seed")->default_str("1");
+  auto recordings = std::make_shared<std::vector<std::string>>();
+  cmd->add_option("--recording", *recordings,
+                  "Fit from recordings of the real gearbox instead (repeatable; "
+                  "docs/recording-format.md): its engagements, segmented as extract does "
+                  "with --gearbox as the pattern, at the speeds they were shifted");
   cmd->add_flag("--json", *json, "Print JSON");
   options->grip = "firm";
-  cmd->callback([options, json, &action]() {
+  cmd->callback([options, json, recordings, &action]() {
+    if (!recordings->empty()) {
+      action = [options, json, recordings]() {
+        return identify_from_recordings(*recordings, options->gearbox, *json);
+      };
+      return;
+    }
     action = [options, json]() {
       const std::vector<session::GearDamping> gears =
           session::identify_gear_damping(*options, &g_stop_requested);

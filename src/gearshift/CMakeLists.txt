@@ -43,7 +43,8 @@ add_library(gearshift_stability STATIC
   stability/mbpa.cpp
   stability/adaptive_damping.cpp
   stability/stability_filter.cpp
-  stability/method_factory.cpp)
+  stability/method_factory.cpp
+  stability/damping_identification.cpp)
 target_link_libraries(gearshift_stability PUBLIC gearshift_render)
 
 # New modules list their sources by glob so a file added there builds at once.
@@ -76,7 +77,7 @@ add_subdirectory(rig)
 
 file(GLOB GEARSHIFT_EXTRACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/extract/*.cpp)
 add_library(gearshift_extract STATIC ${GEARSHIFT_EXTRACT_SOURCES})
-target_link_libraries(gearshift_extract PUBLIC gearshift_fit gearshift_io fmt::fmt
+target_link_libraries(gearshift_extract PUBLIC gearshift_fit gearshift_io gearshift_stability fmt::fmt
   nlohmann_json::nlohmann_json)
 
 # The dashboard: its own HTTP server (serve/http_server.hpp) and the page it

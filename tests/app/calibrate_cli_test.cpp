@@ -4,6 +4,7 @@
 // calibration is loaded; bad calibration files get the one-line error.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -17,6 +18,7 @@
 #include "gearshift/io/embedded_presets.hpp"
 #include "input_error_text.hpp"
 #include "shipped_files.hpp"
+#include "source_tree.hpp"
 
 namespace gearshift::app_calibrate {
 
@@ -44,6 +46,12 @@ std::string replaced(std::string text, const std::string& from, const std::strin
   const std::size_t at = text.find(from);
   EXPECT_NE(at, std::string::npos) << from;
   return at == std::string::npos ? text : text.replace(at, from.size(), to);
+}
+
+std::string fmt_damping(double damping) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "damping_n_s_per_m = %.1f ", damping);
+  return text;
 }
 
 std::string written(const std::string& name, const std::string& text) {
@@ -127,6 +135,42 @@ TEST(CliCalibrate, AMisconfiguredPresetRendersC635CloserToTheTrueDeviceWithItsCa
     EXPECT_NEAR(c, t, 0.05 * t) << axis;
   }
   EXPECT_EQ(calibrated["gears_reached"], truth["gears_reached"]);
+}
+
+// ---- stability identify --recording ----
+
+// A recording of C635's model with its engagement damping set to
+// `damping`: every gear, engine off and on, `repetitions` times each.
+std::string recording_with_damping(double damping, const std::string& name) {
+  std::string model =
+      testing_support::read_text(testing_support::source_dir() + "/data/models/c635.toml");
+  model = replaced(model, "damping_n_s_per_m = 8.0 ", fmt_damping(damping));
+  const std::string model_file = written(name + ".toml", model);
+  const CliResult r =
+      gearshift({"record", "--model", model_file, "--maneuver", "static:all;dynamic:all",
+                 "--repetitions", "4", "--seed", "11", "-o", at(name + ".csv")});
+  EXPECT_EQ(r.status, 0) << r.err;
+  return at(name + ".csv");
+}
+
+TEST(CliCalibrate, IdentifyFromRecordingsRecoversEachGearsDampingWithinTenPercent) {
+  for (const double damping : {8.0, 25.0}) {
+    const std::string recording =
+        recording_with_damping(damping, "damping" + std::to_string(static_cast<int>(damping)));
+    const CliResult r = gearshift(
+        {"stability", "identify", "--gearbox", "c635", "--recording", recording, "--json"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    const json got = json::parse(r.out);
+    ASSERT_EQ(got["gears"].size(), 7U);
+    for (const json& gear : got["gears"]) {
+      const double b = gear["damping_n_s_per_m"];
+      std::printf("[ calibration ] damping %g N s/m, gear %s: %.2f\n", damping,
+                  gear["gear"].get<std::string>().c_str(), b);
+      EXPECT_NEAR(b, damping, 0.10 * damping) << "gear " << gear["gear"];
+      EXPECT_GE(gear["engagements"].get<int>(), 8);
+    }
+    EXPECT_EQ(got["method"].get<std::string>().rfind("adaptive:g0=", 0), 0U);
+  }
 }
 
 // A calibration file of thesis-akd with its torque section only, as

@@ -241,6 +241,13 @@ void check_options(const RecorderOptions& o) {
   if (!std::isfinite(o.physics_rate_hz) || o.physics_rate_hz < kMinPhysicsRateHz) {
     throw InputError("physics_rate_hz", "expected at least 10 kHz");
   }
+  // The CLI's --speed-variation: a relative half range; at 0.9 the slowest
+  // move runs at a tenth of the plan's speed (assumption: slower is a hold).
+  if (!(std::isfinite(o.speed_variation) && o.speed_variation >= 0.0 && o.speed_variation <= 0.9)) {
+    throw InputError("--speed-variation", fmt::format("expected a relative half range in [0, 0.9], "
+                                                      "got {:g}",
+                                                      o.speed_variation));
+  }
   const auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
   if (!non_negative(o.force_noise_n) || !non_negative(o.position_noise_m) ||
       !non_negative(o.aim_error_m) || !non_negative(o.speed_variation) ||

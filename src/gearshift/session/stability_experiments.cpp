@@ -16,6 +16,7 @@
 #include "gearshift/session/simulation_session.hpp"
 #include "gearshift/sim/hand.hpp"
 #include "gearshift/stability/adaptive_damping.hpp"
+#include "gearshift/stability/damping_identification.hpp"
 #include "gearshift/stability/method_factory.hpp"
 
 namespace gearshift::session {
@@ -410,30 +411,9 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options,
   const gearbox::GearboxProfile profile = io::load_gearbox_profile(options.gearbox, "--gearbox");
   const double rate_hz = resolve_control_rate(model, options.rate_hz);
   const std::size_t gears = profile.gears.size();
-  // Samples per gear and direction of travel along the gate, binned by
-  // position: within one bin the profile's force is the same on every pass,
-  // so what differs with the velocity between passes is the damping, and
-  // what differs with the acceleration is the mass the hand moves.
-  constexpr double kBinM = 0.002;
-  constexpr std::size_t kBins = 64;  // +-64 mm
-  // The moments of (s, v, a, F) over a bin's samples.
-  enum Column : std::size_t { kS, kV, kA, kF, kColumns };
-  struct Bin {
-    double n{0.0};
-    std::array<double, kColumns> sum{};
-    std::array<std::array<double, kColumns>, kColumns> product{};
-    void add(const std::array<double, kColumns>& x) noexcept {
-      n += 1.0;
-      for (std::size_t i = 0; i < kColumns; ++i) {
-        sum[i] += x[i];
-        for (std::size_t j = 0; j < kColumns; ++j) {
-          product[i][j] += x[i] * x[j];
-        }
-      }
-    }
-  };
-  std::vector<std::array<std::array<Bin, kBins>, 2>> bins(gears);
-  std::vector<std::size_t> counts(gears, 0);
+  // Samples per gear, binned by direction of travel and position along the
+  // gate (stability/damping_identification.hpp).
+  stability::GearDampingRegression regression(gears);
   // The acceleration is the central difference of the velocity estimate over
   // +-kHalfSpan cycles, so each sample is binned kHalfSpan cycles late.
   constexpr std::size_t kHalfSpan = 2;
@@ -474,82 +454,32 @@ std::vector<GearDamping> identify_gear_damping(const SimulationOptions& options,
       while (rig.telemetry().try_pop(sample)) {
         const double v = sample.knob_velocity_m_s.y;
         std::rotate(window.begin(), window.begin() + 1, window.end());
-        // The operator's force, in the display's sign convention.
+        // The operator's force on the knob, as the load cell reads it.
         window.back() = {gear >= 0 && static_cast<std::size_t>(gear) < gears && !on_gate_wall &&
                              (sample.flags & control::kFlagSensorValid) != 0,
-                         gear, sample.knob_position_m.y, v, -sample.sensor_force_n.y};
+                         gear, sample.knob_position_m.y, v, sample.sensor_force_n.y};
         const Pending& middle = window[kHalfSpan];
-        if (!middle.usable || !window.front().usable || !window.back().usable ||
-            std::abs(middle.v_m_s) < 0.01) {
-          continue;
-        }
-        const auto index =
-            static_cast<long>(std::floor(middle.s_m / kBinM)) + static_cast<long>(kBins / 2);
-        if (index < 0 || index >= static_cast<long>(kBins)) {
+        if (!middle.usable || !window.front().usable || !window.back().usable) {
           continue;
         }
         const double a = (window.back().v_m_s - window.front().v_m_s) /
                          (2.0 * static_cast<double>(kHalfSpan) * rig.period_s());
-        const auto g = static_cast<std::size_t>(middle.gear);
-        bins[g][middle.v_m_s > 0.0 ? 1 : 0][static_cast<std::size_t>(index)].add(
-            {middle.s_m, middle.v_m_s, a, middle.f_n});
-        ++counts[g];
+        regression.add(static_cast<std::size_t>(middle.gear), middle.s_m, middle.v_m_s, a,
+                       middle.f_n);
       }
       rig.plant().advance(rig.period_s());
     }
   }
   std::vector<GearDamping> out;
   for (std::size_t g = 0; g < gears; ++g) {
-    // Least squares with one line in position per bin: dF = -B dv - m da
-    // about each bin's force-position line (thesis table 5.5: the fit of
-    // delta-force against delta-velocity, here with the acceleration as a
-    // second column, so the knob's inertia on a faster pass is not taken
-    // for damping). The line takes out the profile's slope inside a bin (a
-    // synchronizer ramp rises ~200 N over 2 mm), which would otherwise
-    // count as force "explained" by whichever pass was faster there. v, a
-    // and F are each taken as residuals of their regression on s within the
-    // bin (Frisch-Waugh), then pooled.
-    std::array<std::array<double, kColumns>, kColumns> pooled{};
-    for (const auto& direction : bins[g]) {
-      for (const Bin& bin : direction) {
-        if (bin.n < 4.0) {
-          continue;
-        }
-        std::array<std::array<double, kColumns>, kColumns> c{};
-        for (std::size_t i = 0; i < kColumns; ++i) {
-          for (std::size_t j = 0; j < kColumns; ++j) {
-            c[i][j] = bin.product[i][j] - bin.sum[i] * bin.sum[j] / bin.n;
-          }
-        }
-        // A bin whose samples all sit at one position has no line: only
-        // its mean is taken out.
-        const double k = c[kS][kS] > 1e-12 * bin.n ? 1.0 / c[kS][kS] : 0.0;
-        for (std::size_t i = kV; i < kColumns; ++i) {
-          for (std::size_t j = kV; j < kColumns; ++j) {
-            pooled[i][j] += c[i][j] - c[i][kS] * c[kS][j] * k;
-          }
-        }
-      }
-    }
-    // The 2 x 2 normal equations for (slope on v, slope on a).
-    const double det = pooled[kV][kV] * pooled[kA][kA] - pooled[kV][kA] * pooled[kV][kA];
-    double slope_v = 0.0;
-    double slope_a = 0.0;
-    if (det > 1e-12 * pooled[kV][kV] * pooled[kA][kA] && det > 0.0) {
-      slope_v = (pooled[kA][kA] * pooled[kV][kF] - pooled[kV][kA] * pooled[kA][kF]) / det;
-      slope_a = (pooled[kV][kV] * pooled[kA][kF] - pooled[kV][kA] * pooled[kV][kF]) / det;
-    } else if (pooled[kV][kV] > 0.0) {
-      slope_v = pooled[kV][kF] / pooled[kV][kV];
-    }
-    const double explained = slope_v * pooled[kV][kF] + slope_a * pooled[kA][kF];
-    const double r_squared = pooled[kF][kF] > 0.0 ? explained / pooled[kF][kF] : 0.0;
+    const stability::GearDampingFit fit = regression.fit(g);
     GearDamping result;
     result.gear = profile.gears[g].name;
     result.index = static_cast<int>(g);
-    result.damping_n_s_per_m = -slope_v;
-    result.mass_kg = -slope_a;
-    result.r_squared = r_squared;
-    result.samples = counts[g];
+    result.damping_n_s_per_m = fit.damping_n_s_per_m;
+    result.mass_kg = fit.mass_kg;
+    result.r_squared = fit.r_squared;
+    result.samples = fit.samples;
     result.profile_damping_n_s_per_m = profile.gears[g].damping_n_s_per_m;
     out.push_back(result);
   }
