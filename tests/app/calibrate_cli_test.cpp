@@ -272,3 +272,46 @@ TEST(CliCalibrate, TheCommandRefusesBadArgumentsBeforeAnythingMoves) {
 }
 
 }  // namespace gearshift::app_calibrate
+
+namespace gearshift::app_calibrate {
+
+TEST(CliDeviceCompare, ComparesTheThesisSimulatorsAtTheKnobWithThePassiveWallOfEachRate) {
+  const CliResult r = gearshift({"device", "compare", "thesis-dc", "thesis-akd", "--json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const json got = json::parse(r.out);
+  ASSERT_EQ(got["devices"].size(), 2U);
+  const json& dc = got["devices"][0];
+  const json& akd = got["devices"][1];
+  EXPECT_EQ(dc["device"], "thesis-dc");
+  EXPECT_EQ(akd["device"], "thesis-akd");
+  // The AKD rig pushes harder and resolves finer (thesis 4.1.2.1).
+  EXPECT_GT(akd["engagement"]["peak_knob_force_n"].get<double>(),
+            dc["engagement"]["peak_knob_force_n"].get<double>());
+  EXPECT_LT(akd["engagement"]["resolution_um"].get<double>(),
+            dc["engagement"]["resolution_um"].get<double>());
+  // Every supported rate has its wall, the binding limit's: Colgate's 2 b / T
+  // without a command delay (thesis-dc), b / ((1/2 + d) T) with one (the
+  // AKD's cycle of delay).
+  for (const json& wall : dc["largest_passive_wall"]) {
+    const double rate = wall["rate_hz"];
+    EXPECT_NEAR(wall["engagement_n_per_m"].get<double>(),
+                2.0 * dc["engagement"]["damping_n_s_per_m"].get<double>() * rate, 1e-6 * rate);
+  }
+  for (const json& wall : akd["largest_passive_wall"]) {
+    const double rate = wall["rate_hz"];
+    EXPECT_NEAR(wall["engagement_n_per_m"].get<double>(),
+                akd["engagement"]["damping_n_s_per_m"].get<double>() * rate / 1.5, 1e-6 * rate);
+  }
+  EXPECT_EQ(akd["largest_passive_wall"].size(), 5U);
+  const CliResult table = gearshift({"device", "compare", "thesis-dc", "thesis-akd"});
+  EXPECT_NE(table.out.find("passive wall at 250 Hz [N/m]         (rate not supported)"),
+            std::string::npos)
+      << table.out;
+  const CliResult one = gearshift({"device", "compare", "thesis-dc"});
+  EXPECT_EQ(one.status, 2);
+  const CliResult unknown = gearshift({"device", "compare", "thesis-dc", "nothing"});
+  EXPECT_EQ(unknown.status, 2);
+  EXPECT_NE(unknown.err.find("unknown device preset 'nothing'"), std::string::npos) << unknown.err;
+}
+
+}  // namespace gearshift::app_calibrate
