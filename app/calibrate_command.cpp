@@ -3,6 +3,7 @@
 // and the calibration file simulate, run and serve load (docs/calibration.md).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <memory>
 #include <optional>
@@ -290,8 +291,16 @@ void add_calibrate_command(CLI::App& parent, Action& action) {
         }
       }
       calibration::SimulatedBench bench(preset, plant, args->seed);
-      calibration::Calibration result = calibration::run_procedures(
-          bench, procedures, settings, prior ? &*prior : nullptr, &g_stop_requested);
+      calibration::Calibration result;
+      try {
+        result = calibration::run_procedures(bench, procedures, settings, prior ? &*prior : nullptr,
+                                             &g_stop_requested);
+      } catch (const calibration::Aborted& aborted) {
+        // The device is at zero torque and disabled; nothing was written.
+        std::fprintf(stderr, "gearshift: calibrate: %s\n", aborted.what());
+        return aborted.cause() == calibration::AbortCause::StopRequested ? kExitInterrupted
+                                                                         : kExitFault;
+      }
       result.date = utc_now();
       result.device = preset.name;
       result.device_description = preset.description;

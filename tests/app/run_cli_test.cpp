@@ -34,8 +34,8 @@ TEST_F(RunCli, BadArgumentsExitTwoWithOneLineNamingTheOptionBeforeTheBusIsOpened
        "gearshift: error: --torque-limit: expected a fraction of the drives' peak torque in "
        "[0.01, 1], got 2\n"},
       {{"--ripple-compensation", "identify"},
-       "gearshift: error: --ripple-compensation: expected off or model on a bus device "
-       "(identification runs on the simulated lever only), got 'identify'\n"},
+       "gearshift: error: --ripple-compensation: expected off, model, calibration or auto on a "
+       "bus device (identification runs on the simulated lever only), got 'identify'\n"},
       {{"--duration", "0"},
        "gearshift: error: --duration: expected a duration in (0, 86400] seconds, got 0\n"},
       {{"--communication-timeout", "0.0001"},
