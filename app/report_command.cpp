@@ -16,11 +16,13 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "gearshift/calibration/calibration_file.hpp"
 #include "gearshift/core/input_error.hpp"
 #include "gearshift/core/stopped.hpp"
 #include "gearshift/io/command_files.hpp"
 #include "gearshift/io/device_preset.hpp"
 #include "gearshift/io/gearbox_loader.hpp"
+#include "gearshift/report/calibration_report.hpp"
 #include "gearshift/report/report_data.hpp"
 #include "gearshift/report/report_writer.hpp"
 #include "gearshift/sim/hand.hpp"
@@ -31,6 +33,7 @@ namespace {
 
 struct ReportArgs {
   report::ReportOptions options;
+  std::string calibration;
   std::string zwidth_methods{"none,tdpa,mmbpa"};
   bool no_stability{false};
   bool force{false};
@@ -77,6 +80,28 @@ void check_stability_options(const report::StabilityGrid& grid) {
   for (const std::string& method : grid.zwidth_methods) {
     (void)stability::parse_method_spec(method, "--zwidth-methods");
   }
+}
+
+// report --calibration: a calibration file's figures and plots.
+int run_calibration_report(const ReportArgs& args) {
+  io::CommandFiles files;
+  files.input(args.calibration);
+  files.output_directory(args.options.output_dir, "-o", report::report_file_patterns());
+  files.check(args.force);
+  const calibration::Calibration calibration = calibration::load_calibration(args.calibration);
+  const std::string python = report::python_interpreter();
+  report::check_python(python);
+  const nlohmann::json data = report::build_calibration_report_data(calibration, args.calibration);
+  const report::WrittenReport written =
+      report::write_report(data, args.options.output_dir, python, args.force, &g_stop_requested);
+  fmt::print("report: {} figures of the calibration of {} ({:.1f} s)\n", data["figures"].size(),
+             calibration.device, written.script_s);
+  for (const nlohmann::json& note : data["notes"]) {
+    fmt::print("  note: {}\n", note.get<std::string>());
+  }
+  fmt::print("report: {}\n", written.html_path);
+  std::fflush(stdout);
+  return kExitOk;
 }
 
 int run_report(const ReportArgs& args) {
@@ -134,9 +159,14 @@ void add_report_command(CLI::App& parent, Action& action) {
       "position per gear, the knob path over the shift pattern, force and position over time, "
       "the stability experiments and the shift-quality metrics, next to a recording "
       "(docs/report.md)");
-  cmd->add_option("log", args->options.log_path,
-                  "Telemetry log CSV of gearshift simulate --log (docs/telemetry.md)")
-      ->required();
+  CLI::Option* log =
+      cmd->add_option("log", args->options.log_path,
+                      "Telemetry log CSV of gearshift simulate --log (docs/telemetry.md)");
+  CLI::Option* calibration =
+      cmd->add_option("--calibration", args->calibration,
+                      "Instead of a log: a calibration file's figures and plots (gearshift "
+                      "calibrate, docs/calibration.md)");
+  log->excludes(calibration);
   cmd->add_option("-o,--output", args->options.output_dir,
                   "Report directory (created; one that holds anything needs --force, and then "
                   "only the report's files in it are replaced)")
@@ -167,8 +197,11 @@ void add_report_command(CLI::App& parent, Action& action) {
                 "Leave out the stability experiments (comparison and Z-width)");
   cmd->callback([args, &action]() {
     action = [args]() {
+      if (args->options.log_path.empty() && args->calibration.empty()) {
+        throw InputError("log", "expected a telemetry log (LOG.csv) or --calibration CAL.toml");
+      }
       try {
-        return run_report(*args);
+        return args->calibration.empty() ? run_report(*args) : run_calibration_report(*args);
       } catch (const report::ToolError& e) {
         std::fprintf(stderr, "gearshift: error: %s\n", e.what());
         return kExitFault;

@@ -315,3 +315,38 @@ TEST(CliDeviceCompare, ComparesTheThesisSimulatorsAtTheKnobWithThePassiveWallOfE
 }
 
 }  // namespace gearshift::app_calibrate
+
+namespace gearshift::app_calibrate {
+
+TEST(CliCalibrate, TheReportOfACalibrationPlotsEachProcedureWithItsFigures) {
+  // Two procedures: the report has their figures and no others.
+  ASSERT_EQ(gearshift({"calibrate", "torque", "-o", at("t.toml")}).status, 0);
+  const CliResult both =
+      gearshift({"calibrate", "friction", "--calibration", at("t.toml"), "-o", at("tf.toml")});
+  ASSERT_EQ(both.status, 0) << both.err;
+  const CliResult r = gearshift({"report", "--calibration", at("tf.toml"), "-o", at("report")});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string html = testing_support::read_text(scratch() / "report" / "report.html");
+  for (const char* figure : {"calibration-torque.png", "calibration-friction.png"}) {
+    EXPECT_TRUE(fs::exists(scratch() / "report" / figure)) << figure;
+    EXPECT_GT(fs::file_size(scratch() / "report" / figure), 10000U) << figure;
+    EXPECT_NE(html.find(std::string("data-file=\"") + figure + "\""), std::string::npos);
+  }
+  EXPECT_FALSE(fs::exists(scratch() / "report" / "calibration-bode.png"));
+  const json data =
+      json::parse(testing_support::read_text(scratch() / "report" / "report-data.json"));
+  const double coefficient = data["calibration"]["torque"]["engagement"]["coefficient"]["value"];
+  // The page's table shows the file's figure with its uncertainty.
+  char cell[32];
+  std::snprintf(cell, sizeof(cell), "%.4f &plusmn;", coefficient);
+  EXPECT_NE(html.find(cell), std::string::npos) << cell;
+  EXPECT_NE(html.find("Coulomb friction [N m]"), std::string::npos);
+  // Neither a log nor a calibration: the one line.
+  const CliResult none = gearshift({"report", "-o", at("nothing")});
+  EXPECT_EQ(none.status, 2);
+  EXPECT_EQ(
+      none.err,
+      "gearshift: error: log: expected a telemetry log (LOG.csv) or --calibration CAL.toml\n");
+}
+
+}  // namespace gearshift::app_calibrate

@@ -303,6 +303,104 @@ def zwidth(spec, data, out_dir):
     return save(fig, out_dir, spec["file"])
 
 
+# ---- the calibration report (gearshift report --calibration) ----
+
+AXES = ("selection", "engagement")
+AXIS_COLOURS = {"selection": "#1f4e99", "engagement": "#b03a2e"}
+
+
+def calibration_torque(spec, cal, out_dir):
+    fig, ax = plt.subplots(figsize=(5.2, 3.0))
+    values = [cal[a]["coefficient"]["value"] for a in AXES]
+    errors = [cal[a]["coefficient"]["uncertainty"] for a in AXES]
+    ax.bar(AXES, values, yerr=errors, capsize=4, color=[AXIS_COLOURS[a] for a in AXES])
+    ax.axhline(1.0, color=WALL, lw=0.8, ls="--", label="the preset's torque constant")
+    low = min(values + [1.0]) - 0.05
+    ax.set_ylim(max(0.0, low), max(values + [1.0]) + 0.05)
+    ax.set_ylabel("applied / commanded torque")
+    ax.set_title(f"Torque coefficient ({cal['mass_kg'] * 1e3:.0f} g at the knob)")
+    ax.legend(loc="lower right")
+    return save(fig, out_dir, spec["file"])
+
+
+def calibration_gravity(spec, cal, out_dir):
+    fig, ax = plt.subplots(figsize=(6.0, 3.4))
+    for a in AXES:
+        c = AXIS_COLOURS[a]
+        ax.plot(cal[a]["angle_rad"], cal[a]["holding_torque_nm"], ".", ms=3, color=c,
+                label=f"{a}: holding torque (cogging taken out)")
+        ax.plot(cal[a]["angle_rad"], cal[a]["fitted_torque_nm"], "-", lw=1.2, color=c,
+                label=f"{a}: m d = {cal[a]['mass_times_com_kg_m']['value']:.5f} kg m")
+    ax.set_xlabel("joint angle [rad]")
+    ax.set_ylabel("torque [N m]")
+    ax.set_title("Gravity: the torque that holds the lever")
+    ax.legend(loc="best")
+    return save(fig, out_dir, spec["file"])
+
+
+def calibration_friction(spec, cal, out_dir):
+    fig, ax = plt.subplots(figsize=(6.0, 3.4))
+    speeds = cal["speeds_rad_s"]
+    top = max(speeds) * 1.1
+    for a in AXES:
+        c = AXIS_COLOURS[a]
+        fc = cal[a]["coulomb_nm"]["value"]
+        b = cal[a]["viscous_nm_s_per_rad"]["value"]
+        ax.plot(speeds, cal[a]["friction_nm"], "o", ms=4, color=c, label=f"{a}: measured")
+        ax.plot([0.0, top], [fc, fc + b * top], "-", lw=1.0, color=c,
+                label=f"{a}: {fc:.4f} N m + {b:.4f} N m s/rad x v")
+    ax.set_xlim(0.0, top)
+    ax.set_xlabel("joint speed [rad/s]")
+    ax.set_ylabel("friction [N m]")
+    ax.set_title("Friction: half the forward minus the reverse command")
+    ax.legend(loc="best")
+    return save(fig, out_dir, spec["file"])
+
+
+def calibration_bode(spec, cal, out_dir):
+    fig, (mag, phase) = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
+    for a in AXES:
+        c = AXIS_COLOURS[a]
+        f = cal[a]["frequency_hz"]
+        mag.semilogx(f, cal[a]["magnitude_db"], "o", ms=4, color=c, label=f"{a}: measured")
+        mag.semilogx(f, cal[a]["fitted_magnitude_db"], "-", lw=1.0, color=c,
+                     label=f"{a}: J {cal[a]['inertia_kg_m2']['value']:.5f} kg m2, "
+                           f"b {cal[a]['damping_nm_s_per_rad']['value']:.4f} N m s/rad")
+        phase.semilogx(f, cal[a]["phase_deg"], "o", ms=4, color=c)
+        phase.semilogx(f, cal[a]["fitted_phase_deg"], "-", lw=1.0, color=c)
+    mag.set_ylabel("|theta / tau| [dB rad/(N m)]")
+    mag.set_title(f"Frequency response (carrier {cal['carrier_speed_rad_s']:g} rad/s, "
+                  f"delay {cal['delay_s'] * 1e3:.2f} ms)")
+    mag.legend(loc="lower left")
+    phase.set_ylabel("phase [deg]")
+    phase.set_xlabel("frequency [Hz]")
+    return save(fig, out_dir, spec["file"])
+
+
+def calibration_ripple(spec, cal, out_dir):
+    fig, ax = plt.subplots(figsize=(6.0, 3.4))
+    for a in AXES:
+        c = AXIS_COLOURS[a]
+        ax.plot(cal[a]["rotor_angle_deg"], cal[a]["cogging_nm"], "-", lw=1.0, color=c,
+                label=f"{a}: cogging {cal[a]['cogging_rms_nm']:.4f} N m rms, residual "
+                      f"{cal[a]['residual_fraction'] * 100:.2f} %")
+    ax.set_xlim(0, 360)
+    ax.set_xlabel("rotor angle [deg]")
+    ax.set_ylabel("cogging at the joint [N m]")
+    ax.set_title("Ripple map: cogging over one rotor revolution")
+    ax.legend(loc="best")
+    return save(fig, out_dir, spec["file"])
+
+
+CALIBRATION_FIGURES = {
+    "calibration-torque": ("torque", calibration_torque),
+    "calibration-gravity": ("gravity", calibration_gravity),
+    "calibration-friction": ("friction", calibration_friction),
+    "calibration-bode": ("bode", calibration_bode),
+    "calibration-ripple": ("ripple", calibration_ripple),
+}
+
+
 def draw_all(data, out_dir):
     """Draws every figure data["figures"] lists; returns {file: path}."""
     gears = {}
@@ -319,6 +417,9 @@ def draw_all(data, out_dir):
             drawn[spec["file"]] = time_figure(spec, data, out_dir)
         elif kind == "zwidth":
             drawn[spec["file"]] = zwidth(spec, data, out_dir)
+        elif kind in CALIBRATION_FIGURES:
+            section, draw = CALIBRATION_FIGURES[kind]
+            drawn[spec["file"]] = draw(spec, data["calibration"][section], out_dir)
         else:
             raise ValueError(f"unknown figure kind {kind!r}")
     return drawn

@@ -380,6 +380,90 @@ def metrics_html(data):
     return "".join(out)
 
 
+CALIBRATION_CAPTIONS = {
+    "calibration-torque": ("Torque coefficient",
+                           "The joint torque each drive applies per N m commanded, from the "
+                           "holding command with and without the mass; the error bars are one "
+                           "standard error."),
+    "calibration-gravity": ("Gravity",
+                            "The mean of the forward and reverse commands over the joint angle, "
+                            "less the fitted cogging, and the weight's torque of the fitted "
+                            "mass times centre-of-mass distance."),
+    "calibration-friction": ("Friction",
+                             "Half the forward minus the reverse command at each speed, and the "
+                             "fitted Coulomb plus viscous line."),
+    "calibration-bode": ("Bode plot",
+                         "The measured theta / tau at each tone (delay and hold included) and "
+                         "the fitted J s^2 + b s + k through the device's delay and torque loop."),
+    "calibration-ripple": ("Ripple and cogging",
+                           "The identified cogging by rotor angle; the residual is the periodic "
+                           "torque a check run with the map fed forward still found."),
+}
+
+
+def estimate_cell(e, decimals):
+    return f"{e['value']:.{decimals}f} &plusmn; {e['uncertainty']:.2g}"
+
+
+def calibration_html(data, out_dir):
+    inputs = data["inputs"]["calibration"]
+    cal = data["calibration"]
+    rows = [("file", f"<code>{esc(inputs['path'])}</code>"),
+            ("measured", f"{esc(inputs['date'])} by gearshift {esc(inputs['measured_by'])}"),
+            ("device", f"{esc(inputs['device'])} &mdash; {esc(inputs['device_description'])}"),
+            ("rate", f"{inputs['rate_hz']:g} Hz"),
+            ("command", f"<code>{esc(inputs['command'])}</code>")]
+    if inputs.get("plant"):
+        rows.append(("simulated plant", esc(inputs["plant"])))
+    parts = [
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">",
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">",
+        f"<title>gearshift calibration: {esc(inputs['device'])}</title>",
+        f"<style>{CSS}</style></head><body><main>",
+        f"<h1>Calibration of {esc(inputs['device'])}</h1>",
+        "<p class=\"lead\">What <code>gearshift calibrate</code> measured "
+        "(docs/calibration.md); each figure with its standard uncertainty.</p>",
+        '<table class="inputs" id="inputs">'
+        + "".join(f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in rows) + "</table>",
+    ]
+    if data["notes"]:
+        parts.append('<ul class="notes">' + "".join(f"<li>{esc(n)}</li>" for n in data["notes"])
+                     + "</ul>")
+    table = [("<tr><th class=\"name\">figure</th><th>selection</th><th>engagement</th></tr>")]
+
+    def row(label, section, key, decimals):
+        if section in cal:
+            cells = "".join(f"<td>{estimate_cell(cal[section][a][key], decimals)}</td>"
+                            for a in ("selection", "engagement"))
+            table.append(f"<tr><td class=\"name\">{label}</td>{cells}</tr>")
+
+    row("torque coefficient", "torque", "coefficient", 4)
+    row("m d [kg m]", "gravity", "mass_times_com_kg_m", 5)
+    row("Coulomb friction [N m]", "friction", "coulomb_nm", 4)
+    row("viscous friction [N m s/rad]", "friction", "viscous_nm_s_per_rad", 5)
+    row("inertia [kg m2]", "bode", "inertia_kg_m2", 5)
+    row("damping [N m s/rad]", "bode", "damping_nm_s_per_rad", 5)
+    row("stiffness [N m/rad]", "bode", "stiffness_nm_per_rad", 3)
+    if "ripple" in cal:
+        cells = "".join(f"<td>{cal['ripple'][a]['residual_fraction'] * 100:.2f} %</td>"
+                        for a in ("selection", "engagement"))
+        table.append(f"<tr><td class=\"name\">ripple residual</td>{cells}</tr>")
+    parts.append("<h2>Figures</h2><table class=\"metrics\" id=\"calibration-figures\">"
+                 + "".join(table) + "</table>")
+    parts.append('<div class="figures">')
+    for spec in data["figures"]:
+        title, caption = CALIBRATION_CAPTIONS[spec["kind"]]
+        parts.append(figure_html(dict(spec, title=title), out_dir, esc(caption)))
+    parts.append("</div>")
+    files = ", ".join(f"<code>{esc(s['file'])}</code>" for s in data["figures"])
+    parts.append(
+        f"<footer>Every figure is also a PNG in this directory: {files}; the data behind them is "
+        f"<code>report-data.json</code>. Written by gearshift "
+        f"{esc(data['report']['gearshift_version'])} (docs/report.md).</footer>")
+    parts.append("</main></body></html>\n")
+    return "".join(parts)
+
+
 def render_html(data, out_dir):
     specs = {}
     for spec in data["figures"]:
@@ -429,7 +513,8 @@ def main(argv):
         data = json.load(f)
     out_dir = argv[2]
     figures.draw_all(data, out_dir)
-    page = render_html(data, out_dir)
+    page = calibration_html(data, out_dir) if data.get("kind") == "calibration" else render_html(
+        data, out_dir)
     with open(os.path.join(out_dir, "report.html"), "w", encoding="utf-8") as f:
         f.write(page)
     return 0
