@@ -15,6 +15,8 @@
 
 #include "allocation_counter.hpp"
 #include "control/fake_device.hpp"
+#include "gearshift/calibration/calibration.hpp"
+#include "gearshift/calibration/ripple_identification.hpp"
 #include "gearshift/control/control_loop.hpp"
 #include "gearshift/control/drivers.hpp"
 #include "gearshift/gearbox/curve.hpp"
@@ -67,6 +69,41 @@ void run_rig_without_allocating(const std::string& device, const std::string& gr
   }
   EXPECT_EQ(allocations, 0) << "allocations inside tick/advance on " << device;
   EXPECT_GT(rig.loop().counters().max_commanded_force_n, 1.0);  // it really rendered
+}
+
+TEST(TickAllocation, ACalibratedSessionAllocatesNothing) {
+  // The calibration's corrections in the cycle: torque coefficients, the
+  // measured weight, damping and friction, the calibration's ripple map.
+  const sim::LeverModel model = io::load_device_preset("thesis-akd");
+  calibration::Calibration cal;
+  cal.device = model.name;
+  cal.torque = calibration::TorqueResult{};
+  cal.torque->coefficient = {calibration::Estimate{0.9, 0.0}, calibration::Estimate{1.1, 0.0}};
+  cal.gravity = calibration::GravityResult{};
+  cal.gravity->mass_times_com_kg_m = {0.036, 0.0};
+  cal.friction = calibration::FrictionResult{};
+  cal.ripple = calibration::RippleResult{};
+  cal.ripple->map = calibration::ripple_map_from_model(model);
+  session::SimulationOptions options{};
+  options.device = model.name;
+  options.grip = "firm";
+  options.seed = 7;
+  options.calibration = std::make_shared<const calibration::Calibration>(cal);
+  session::SimulationRig rig(model, options, model.default_rate_hz);
+  ASSERT_EQ(rig.loop().enable(0.0), device::IoResult::Ok);
+  control::TelemetrySample sample{};
+  long allocations = 0;
+  {
+    const CountAllocations counter;
+    for (int k = 0; k < 6000; ++k) {
+      rig.cycle(k * rig.period_s());
+      while (rig.telemetry().try_pop(sample)) {
+      }
+    }
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GT(rig.loop().counters().max_commanded_force_n, 1.0);
 }
 
 TEST(TickAllocation, ClosedLoopCycleOnSecondSimulatorAllocatesNothing) {

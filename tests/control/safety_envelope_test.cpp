@@ -138,6 +138,40 @@ TEST(SafetyEnvelope, SoftPartIsClampedBelowTheBudgetAndTheStiffPartUsesTheHeadro
   EXPECT_NEAR(out.knob_force_n.y, -100.0, 1e-9);
 }
 
+TEST(SafetyEnvelope, CommandsAreDividedByTheCalibratedTorqueCoefficientBeforeTheClamp) {
+  SafetyEnvelope plain(kLever, limits());
+  SafetyEnvelope calibrated(kLever, limits());
+  // The drives apply 0.9 and 1.25 of each N*m commanded (calibrate torque).
+  calibrated.set_torque_coefficients({0.9, 1.25});
+  plain.arm(0.0);
+  calibrated.arm(0.0);
+  const EnvelopeInput in = at(10.0, {0.05, -0.1}, {20.0, -30.0});
+  const Vec2 base = torque_of(plain.apply(in));
+  const Vec2 scaled = torque_of(calibrated.apply(in));
+  EXPECT_NEAR(scaled.x, base.x / 0.9, 1e-12);
+  EXPECT_NEAR(scaled.y, base.y / 1.25, 1e-12);
+  // The clamp bounds what is commanded; the force it reports is what the
+  // drive delivers of the clamped command (c x command).
+  SafetyLimits tight = limits();
+  tight.max_joint_torque_nm = {2.0, 2.0};
+  SafetyEnvelope clamped(kLever, tight);
+  clamped.set_torque_coefficients({0.5, 0.5});
+  clamped.arm(0.0);
+  const EnvelopeOutput out = clamped.apply(at(10.0, {}, {10.0, 0.0}));
+  EXPECT_TRUE(out.torque_clamped);
+  EXPECT_NEAR(std::abs(out.command.joint_torque_nm[0]), 2.0, 1e-12);
+  const Vec2 delivered = kLever.knob_force_from_joint_torque(
+      {}, {0.5 * out.command.joint_torque_nm[0], 0.5 * out.command.joint_torque_nm[1]});
+  EXPECT_NEAR(out.knob_force_n.x, delivered.x, 1e-9);
+  // A coefficient that is no coefficient (0, negative, NaN) is taken as 1.
+  SafetyEnvelope ignored(kLever, limits());
+  ignored.set_torque_coefficients({0.0, std::nan("")});
+  ignored.arm(0.0);
+  const Vec2 same = torque_of(ignored.apply(in));
+  EXPECT_EQ(same.x, base.x);
+  EXPECT_EQ(same.y, base.y);
+}
+
 TEST(SafetyEnvelope, JointTorqueIsClampedToDriveLimit) {
   SafetyLimits l = limits();
   l.max_knob_force_n = 1000.0;
