@@ -492,6 +492,7 @@ int identify_from_recordings(const std::vector<std::string>& paths, const std::s
   files.check(false);
   const gearbox::GearboxProfile pattern = io::load_gearbox_profile(gearbox, "--gearbox");
   std::vector<io::Recording> recordings;
+  recordings.reserve(paths.size());
   for (const std::string& path : paths) {
     recordings.push_back(io::read_recording(path, &g_stop_requested));
   }
