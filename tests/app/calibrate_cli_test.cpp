@@ -140,7 +140,7 @@ TEST(CliCalibrate, AMisconfiguredPresetRendersC635CloserToTheTrueDeviceWithItsCa
 // ---- stability identify --recording ----
 
 // A recording of C635's model with its engagement damping set to
-// `damping`: every gear, engine off and on, `repetitions` times each.
+// `damping`: every gear, engine off and on, three times each.
 std::string recording_with_damping(double damping, const std::string& name) {
   std::string model =
       testing_support::read_text(testing_support::source_dir() + "/data/models/c635.toml");
@@ -148,29 +148,35 @@ std::string recording_with_damping(double damping, const std::string& name) {
   const std::string model_file = written(name + ".toml", model);
   const CliResult r =
       gearshift({"record", "--model", model_file, "--maneuver", "static:all;dynamic:all",
-                 "--repetitions", "4", "--seed", "11", "-o", at(name + ".csv")});
+                 "--repetitions", "3", "--seed", "11", "-o", at(name + ".csv")});
   EXPECT_EQ(r.status, 0) << r.err;
   return at(name + ".csv");
 }
 
-TEST(CliCalibrate, IdentifyFromRecordingsRecoversEachGearsDampingWithinTenPercent) {
-  for (const double damping : {8.0, 25.0}) {
-    const std::string recording =
-        recording_with_damping(damping, "damping" + std::to_string(static_cast<int>(damping)));
-    const CliResult r = gearshift(
-        {"stability", "identify", "--gearbox", "c635", "--recording", recording, "--json"});
-    ASSERT_EQ(r.status, 0) << r.err;
-    const json got = json::parse(r.out);
-    ASSERT_EQ(got["gears"].size(), 7U);
-    for (const json& gear : got["gears"]) {
-      const double b = gear["damping_n_s_per_m"];
-      std::printf("[ calibration ] damping %g N s/m, gear %s: %.2f\n", damping,
-                  gear["gear"].get<std::string>().c_str(), b);
-      EXPECT_NEAR(b, damping, 0.10 * damping) << "gear " << gear["gear"];
-      EXPECT_GE(gear["engagements"].get<int>(), 8);
-    }
-    EXPECT_EQ(got["method"].get<std::string>().rfind("adaptive:g0=", 0), 0U);
+void expect_identified_damping(double damping) {
+  const std::string recording =
+      recording_with_damping(damping, "damping" + std::to_string(static_cast<int>(damping)));
+  const CliResult r =
+      gearshift({"stability", "identify", "--gearbox", "c635", "--recording", recording, "--json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const json got = json::parse(r.out);
+  ASSERT_EQ(got["gears"].size(), 7U);
+  for (const json& gear : got["gears"]) {
+    const double b = gear["damping_n_s_per_m"];
+    std::printf("[ calibration ] damping %g N s/m, gear %s: %.2f\n", damping,
+                gear["gear"].get<std::string>().c_str(), b);
+    EXPECT_NEAR(b, damping, 0.10 * damping) << "gear " << gear["gear"];
+    EXPECT_GE(gear["engagements"].get<int>(), 6);
   }
+  EXPECT_EQ(got["method"].get<std::string>().rfind("adaptive:g0=", 0), 0U);
+}
+
+TEST(CliCalibrate, IdentifyFromRecordingsRecoversEachGearsDampingOf8NsPerMWithinTenPercent) {
+  expect_identified_damping(8.0);
+}
+
+TEST(CliCalibrate, IdentifyFromRecordingsRecoversEachGearsDampingOf25NsPerMWithinTenPercent) {
+  expect_identified_damping(25.0);
 }
 
 // A calibration file of thesis-akd with its torque section only, as

@@ -8,6 +8,3 @@ target_link_libraries(gearshift_calibration PUBLIC gearshift_io gearshift_sim ge
 # Eigen is header-only and in no public header: an installed gearshift does
 # not need it.
 target_link_libraries(gearshift_calibration PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
-# Each procedure's file-local constants share names (kWhere, kRampS): no
-# unity batches.
-set_target_properties(gearshift_calibration PROPERTIES UNITY_BUILD OFF)

@@ -15,10 +15,8 @@ namespace {
 
 using Complex = std::complex<double>;
 
-constexpr const char* kWhere = "calibrate bode";
-constexpr double kMoveSpeedRadS = 0.2;
-constexpr double kRampS = 0.15;
-constexpr double kSettleS = 0.3;
+constexpr const char* kBodeWhere = "calibrate bode";
+constexpr double kBodeSettleS = 0.3;
 // A tone this close to a cogging or ripple frequency of the pass is left out
 // (the two would not separate within a pass of a few seconds).
 constexpr double kMinSeparationHz = 0.5;
@@ -87,13 +85,13 @@ BodeResult calibrate_bode(Bench& bench, const BodeOptions& options, const Correc
   const double period_s = procedure_period_s(bench, options.loop);
   const double v0 = options.carrier_speed_rad_s;
   if (!(v0 > 0.0 && v0 <= safety.max_speed_rad_s)) {
-    throw InputError(kWhere, "carrier_speed_rad_s: expected a number in (0, max speed]");
+    throw InputError(kBodeWhere, "carrier_speed_rad_s: expected a number in (0, max speed]");
   }
   if (!(options.velocity_budget_fraction > 0.0 && options.velocity_budget_fraction < 1.0)) {
-    throw InputError(kWhere, "velocity_budget_fraction: expected a number in (0, 1)");
+    throw InputError(kBodeWhere, "velocity_budget_fraction: expected a number in (0, 1)");
   }
   if (options.round_trips < 1 || options.round_trips > 100) {
-    throw InputError(kWhere, "round_trips: expected a whole number in [1, 100]");
+    throw InputError(kBodeWhere, "round_trips: expected a whole number in [1, 100]");
   }
   BodeResult result;
   result.carrier_speed_rad_s = v0;
@@ -111,7 +109,7 @@ BodeResult calibrate_bode(Bench& bench, const BodeOptions& options, const Correc
     std::vector<double> orders;  // cycles per joint revolution of the periodic torques
   };
   std::array<AxisPlan, device::kAxisCount> plans;
-  PassPlanner planner(bench, kMoveSpeedRadS, kRampS);
+  PassPlanner planner(bench, kPassMoveSpeedRadS, kPassRampS);
   const double w0 = kTwoPi * options.loop.bandwidth_hz;
   for (std::size_t axis = 0; axis < device::kAxisCount; ++axis) {
     AxisPlan& plan = plans[axis];
@@ -132,9 +130,9 @@ BodeResult calibrate_bode(Bench& bench, const BodeOptions& options, const Correc
       }
     }
     if (plan.tones_hz.size() < 4) {
-      throw InputError(kWhere, "axis " + preset.axes[axis].name +
-                                   ": fewer than 4 tones left (frequencies, the rate and the "
-                                   "cogging frequencies of the carrier speed)");
+      throw InputError(kBodeWhere, "axis " + preset.axes[axis].name +
+                                       ": fewer than 4 tones left (frequencies, the rate and the "
+                                       "cogging frequencies of the carrier speed)");
     }
     // Each tone's torque amplitude for its share of the velocity budget,
     // through the loop and the preset's model: theta = r / (P^-1 + C).
@@ -172,8 +170,8 @@ BodeResult calibrate_bode(Bench& bench, const BodeOptions& options, const Correc
     // The tones fade in while the pass ramps up and settles and out while it
     // ramps down: a tone switched on at once is a step in the reference's
     // velocity, and the lever would reverse there.
-    const double pass_s = Motion::pass(span.lo_rad, span.hi_rad, v0, kRampS).duration_s();
-    const Envelope envelope{kRampS + 0.5 * kSettleS, kRampS, pass_s};
+    const double pass_s = Motion::pass(span.lo_rad, span.hi_rad, v0, kPassRampS).duration_s();
+    const Envelope envelope{kPassRampS + 0.5 * kBodeSettleS, kPassRampS, pass_s};
     const auto excitation = [p, envelope](double t) {
       double sum = 0.0;
       for (std::size_t k = 0; k < p->tones_hz.size(); ++k) {
@@ -199,7 +197,7 @@ BodeResult calibrate_bode(Bench& bench, const BodeOptions& options, const Correc
     };
     planner.move_to({}, Fixture::none());
     for (int trip = 0; trip < options.round_trips; ++trip) {
-      planner.round_trip(axis, span.lo_rad, span.hi_rad, v0, kSettleS, Fixture::none(),
+      planner.round_trip(axis, span.lo_rad, span.hi_rad, v0, kBodeSettleS, Fixture::none(),
                          static_cast<int>(axis), excitation, reference);
     }
   }
@@ -260,9 +258,9 @@ BodeResult calibrate_bode(Bench& bench, const BodeOptions& options, const Correc
         }
         double rms = 0.0;
         const std::vector<double> u_fit =
-            least_squares(a, pass.command_nm, rows, cols, kWhere, rms, nullptr);
+            least_squares(a, pass.command_nm, rows, cols, kBodeWhere, rms, nullptr);
         const std::vector<double> e_fit =
-            least_squares(a, angle_error, rows, cols, kWhere, rms, nullptr);
+            least_squares(a, angle_error, rows, cols, kBodeWhere, rms, nullptr);
         for (std::size_t k = 0; k < tones; ++k) {
           // c cos + s sin = Re((c - j s) e^{j w t}).
           const Complex u(u_fit[3 + 2 * k], -u_fit[4 + 2 * k]);
@@ -274,8 +272,9 @@ BodeResult calibrate_bode(Bench& bench, const BodeOptions& options, const Correc
       }
     }
     if (passes == 0) {
-      throw InputError(kWhere, "axis " + preset.axes[axis].name +
-                                   ": no pass long enough for the fit; lower the carrier speed");
+      throw InputError(kBodeWhere,
+                       "axis " + preset.axes[axis].name +
+                           ": no pass long enough for the fit; lower the carrier speed");
     }
     // Between the command written at a sample and the angle: the plant,
     // the torque loop, the hold and the delay (joint_response).
@@ -313,7 +312,7 @@ BodeResult calibrate_bode(Bench& bench, const BodeOptions& options, const Correc
     unwrap_degrees(out.phase_deg);
     double rms = 0.0;
     std::vector<double> se;
-    const std::vector<double> x = least_squares(fit_a, fit_b, fit_rows, 3, kWhere, rms, &se);
+    const std::vector<double> x = least_squares(fit_a, fit_b, fit_rows, 3, kBodeWhere, rms, &se);
     out.inertia_kg_m2 = {x[0], se[0]};
     out.damping_nm_s_per_rad = {x[1], se[1]};
     out.stiffness_nm_per_rad = {x[2], se[2]};

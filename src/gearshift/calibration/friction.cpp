@@ -11,11 +11,8 @@
 namespace gearshift::calibration {
 namespace {
 
-constexpr const char* kWhere = "calibrate friction";
-constexpr double kBinRad = 0.002;
-constexpr double kMoveSpeedRadS = 0.2;
-constexpr double kRampS = 0.15;
-constexpr double kSettleS = 0.25;
+constexpr const char* kFrictionWhere = "calibrate friction";
+constexpr double kFrictionSettleS = 0.25;
 
 }  // namespace
 
@@ -26,30 +23,30 @@ FrictionResult calibrate_friction(Bench& bench, const FrictionOptions& options,
   std::sort(speeds.begin(), speeds.end());
   speeds.erase(std::unique(speeds.begin(), speeds.end()), speeds.end());
   if (options.round_trips < 1 || options.round_trips > 100) {
-    throw InputError(kWhere, "round_trips: expected a whole number in [1, 100]");
+    throw InputError(kFrictionWhere, "round_trips: expected a whole number in [1, 100]");
   }
   if (speeds.size() < 2) {
-    throw InputError(kWhere, "speeds: expected at least two distinct speeds");
+    throw InputError(kFrictionWhere, "speeds: expected at least two distinct speeds");
   }
   for (const double v : speeds) {
     if (!(v > 0.0 && v <= safety.max_speed_rad_s)) {
-      throw InputError(kWhere, "speeds: expected speeds in (0, " +
-                                   std::to_string(safety.max_speed_rad_s) + "] rad/s, got " +
-                                   std::to_string(v));
+      throw InputError(kFrictionWhere, "speeds: expected speeds in (0, " +
+                                           std::to_string(safety.max_speed_rad_s) +
+                                           "] rad/s, got " + std::to_string(v));
     }
   }
   const sim::LeverModel& preset = bench.preset();
   FrictionResult result;
   result.speeds_rad_s = speeds;
 
-  PassPlanner planner(bench, kMoveSpeedRadS, kRampS);
+  PassPlanner planner(bench, kPassMoveSpeedRadS, kPassRampS);
   for (std::size_t axis = 0; axis < device::kAxisCount; ++axis) {
     const AxisSpan span = usable_span(preset, axis, safety.range_fraction);
     planner.move_to({}, Fixture::none());
     for (std::size_t s = 0; s < speeds.size(); ++s) {
       for (int trip = 0; trip < options.round_trips; ++trip) {
-        planner.round_trip(axis, span.lo_rad, span.hi_rad, speeds[s], kSettleS, Fixture::none(),
-                           static_cast<int>(100 * axis + s));
+        planner.round_trip(axis, span.lo_rad, span.hi_rad, speeds[s], kFrictionSettleS,
+                           Fixture::none(), static_cast<int>(100 * axis + s));
       }
     }
   }
@@ -66,12 +63,12 @@ FrictionResult calibrate_friction(Bench& bench, const FrictionOptions& options,
       // opposite senses in the two directions, which is no friction.
       const BinnedRoundTrip trip = whole_periods(
           bin_round_trip(collect_passes(log, planner.schedule(), axis, level, +1),
-                         collect_passes(log, planner.schedule(), axis, level, -1), kBinRad),
+                         collect_passes(log, planner.schedule(), axis, level, -1), kPassBinRad),
           periodic_torque_period_rad(preset.axes[axis]));
       if (trip.size() < 8) {
-        throw InputError(kWhere, "axis " + preset.axes[axis].name + ": the passes at " +
-                                     std::to_string(speeds[s]) +
-                                     " rad/s covered too few angles in both directions");
+        throw InputError(kFrictionWhere, "axis " + preset.axes[axis].name + ": the passes at " +
+                                             std::to_string(speeds[s]) +
+                                             " rad/s covered too few angles in both directions");
       }
       std::vector<double> half_difference;
       for (std::size_t b = 0; b < trip.size(); ++b) {

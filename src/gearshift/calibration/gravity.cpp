@@ -12,11 +12,8 @@
 namespace gearshift::calibration {
 namespace {
 
-constexpr const char* kWhere = "calibrate gravity";
-constexpr double kBinRad = 0.002;
-constexpr double kMoveSpeedRadS = 0.2;
-constexpr double kRampS = 0.15;
-constexpr double kSettleS = 0.3;
+constexpr const char* kGravityWhere = "calibrate gravity";
+constexpr double kGravitySettleS = 0.3;
 // Points of the curves kept for the report's plot.
 constexpr std::size_t kPlotPoints = 60;
 
@@ -26,19 +23,19 @@ GravityResult calibrate_gravity(Bench& bench, const GravityOptions& options,
                                 const Corrections& corrections, const SafetySettings& safety,
                                 const std::atomic<bool>* stop) {
   if (!(options.speed_rad_s > 0.0 && options.speed_rad_s <= safety.max_speed_rad_s)) {
-    throw InputError(kWhere, "speed_rad_s: expected a number in (0, max speed]");
+    throw InputError(kGravityWhere, "speed_rad_s: expected a number in (0, max speed]");
   }
   const sim::LeverModel& preset = bench.preset();
   const kinematics::SphericalLever lever(preset.geometry);
   GravityResult result;
   result.speed_rad_s = options.speed_rad_s;
 
-  PassPlanner planner(bench, kMoveSpeedRadS, kRampS);
+  PassPlanner planner(bench, kPassMoveSpeedRadS, kPassRampS);
   for (std::size_t axis = 0; axis < device::kAxisCount; ++axis) {
     const AxisSpan span = usable_span(preset, axis, safety.range_fraction);
     planner.move_to({}, Fixture::none());
     for (int trip = 0; trip < options.round_trips; ++trip) {
-      planner.round_trip(axis, span.lo_rad, span.hi_rad, options.speed_rad_s, kSettleS,
+      planner.round_trip(axis, span.lo_rad, span.hi_rad, options.speed_rad_s, kGravitySettleS,
                          Fixture::none(), static_cast<int>(axis));
     }
   }
@@ -52,11 +49,11 @@ GravityResult calibrate_gravity(Bench& bench, const GravityOptions& options,
     const int level = static_cast<int>(axis);
     const BinnedRoundTrip trip =
         bin_round_trip(collect_passes(log, planner.schedule(), axis, level, +1),
-                       collect_passes(log, planner.schedule(), axis, level, -1), kBinRad);
+                       collect_passes(log, planner.schedule(), axis, level, -1), kPassBinRad);
     if (trip.size() < 16) {
-      throw InputError(kWhere, "axis " + preset.axes[axis].name +
-                                   ": too few angles covered in both directions (" +
-                                   std::to_string(trip.size()) + ")");
+      throw InputError(kGravityWhere, "axis " + preset.axes[axis].name +
+                                          ": too few angles covered in both directions (" +
+                                          std::to_string(trip.size()) + ")");
     }
     // u(theta) = -G(theta) m d + c0 + cogging(theta), G the gravity torque
     // of 1 kg at 1 m: the cogging of the motors (the preset's orders, as
@@ -90,7 +87,7 @@ GravityResult calibrate_gravity(Bench& bench, const GravityOptions& options,
     double residual_rms = 0.0;
     std::vector<double> standard_error;
     const std::vector<double> x =
-        least_squares(a, rhs, rows, cols, kWhere, residual_rms, &standard_error);
+        least_squares(a, rhs, rows, cols, kGravityWhere, residual_rms, &standard_error);
     const double md = x[0];
     // Neighbouring bins' residuals are correlated (assumption: one
     // independent point per 16 bins), so the standard error is widened.

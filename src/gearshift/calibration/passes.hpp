@@ -18,6 +18,14 @@
 
 namespace gearshift::calibration {
 
+// The procedures' common settings: bins of the angle in which forward and
+// reverse samples are averaged (a tenth of the presets' smallest cogging
+// period at the joint, 0.035 rad), the speed of the moves between passes
+// and the half-cosine ramp of every pass (assumptions).
+inline constexpr double kPassBinRad = 0.002;
+inline constexpr double kPassMoveSpeedRadS = 0.2;
+inline constexpr double kPassRampS = 0.15;
+
 class PassPlanner {
  public:
   // Starts where the lever is (read from the device, which need not be

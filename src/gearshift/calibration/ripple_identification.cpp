@@ -16,9 +16,9 @@
 namespace gearshift::calibration {
 namespace {
 
-const char* const kWhere = "ripple identification";
+const char* const kRippleWhere = "ripple identification";
 
-std::string number(double value) {
+std::string full_number(double value) {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%.17g", value);
   return buffer;
@@ -29,7 +29,7 @@ std::string number(double value) {
 void validate(const RippleSweepOptions& o) {
   const auto require = [](bool ok, const std::string& what) {
     if (!ok) {
-      throw InputError(kWhere, what);
+      throw InputError(kRippleWhere, what);
     }
   };
   require(o.orders.size() <= control::kMaxRippleHarmonics,
@@ -40,40 +40,43 @@ void validate(const RippleSweepOptions& o) {
     require(std::isfinite(h) && h >= 1.0 && std::floor(h) == h,
             "orders[" + std::to_string(k) +
                 "]: expected a positive whole number of cycles per motor revolution, got " +
-                number(h));
+                full_number(h));
     for (std::size_t j = 0; j < k; ++j) {
-      require(o.orders[j] != h, "orders[" + std::to_string(k) + "]: order " + number(h) +
+      require(o.orders[j] != h, "orders[" + std::to_string(k) + "]: order " + full_number(h) +
                                     " appears twice; expected distinct orders");
     }
   }
-  require(o.rate_hz >= 0.0 && std::isfinite(o.rate_hz),
-          "rate_hz: expected a number >= 0 (0 = the device's default), got " + number(o.rate_hz));
+  require(
+      o.rate_hz >= 0.0 && std::isfinite(o.rate_hz),
+      "rate_hz: expected a number >= 0 (0 = the device's default), got " + full_number(o.rate_hz));
   require(o.range_fraction > 0.0 && o.range_fraction <= 0.95,
-          "range_fraction: expected a number in (0, 0.95], got " + number(o.range_fraction));
+          "range_fraction: expected a number in (0, 0.95], got " + full_number(o.range_fraction));
   require(o.pass_duration_s > 0.0 && o.pass_duration_s <= 600.0,
-          "pass_duration_s: expected a number in (0, 600], got " + number(o.pass_duration_s));
+          "pass_duration_s: expected a number in (0, 600], got " + full_number(o.pass_duration_s));
   require(o.ramp_s > 0.0 && o.ramp_s <= 10.0,
-          "ramp_s: expected a number in (0, 10], got " + number(o.ramp_s));
+          "ramp_s: expected a number in (0, 10], got " + full_number(o.ramp_s));
   require(o.settle_s >= 0.0 && o.settle_s < o.pass_duration_s,
-          "settle_s: expected a number in [0, pass_duration_s), got " + number(o.settle_s));
+          "settle_s: expected a number in [0, pass_duration_s), got " + full_number(o.settle_s));
   require(o.bias_ramp_s > 0.0 && o.bias_ramp_s <= 10.0,
-          "bias_ramp_s: expected a number in (0, 10], got " + number(o.bias_ramp_s));
+          "bias_ramp_s: expected a number in (0, 10], got " + full_number(o.bias_ramp_s));
   for (const double f : o.bias_fraction_of_rated) {
     require(std::isfinite(f) && std::abs(f) <= 2.0,
-            "bias_fraction_of_rated: expected numbers in [-2, 2], got " + number(f));
+            "bias_fraction_of_rated: expected numbers in [-2, 2], got " + full_number(f));
   }
   require(std::abs(o.bias_fraction_of_rated[0] - o.bias_fraction_of_rated[1]) >= 0.05,
           "bias_fraction_of_rated: the two levels must differ by at least 0.05 to separate "
           "ripple from cogging, got " +
-              number(o.bias_fraction_of_rated[0]) + " and " + number(o.bias_fraction_of_rated[1]));
-  require(o.loop_bandwidth_hz > 0.0 && o.loop_bandwidth_hz <= 200.0,
-          "loop_bandwidth_hz: expected a number in (0, 200], got " + number(o.loop_bandwidth_hz));
+              full_number(o.bias_fraction_of_rated[0]) + " and " +
+              full_number(o.bias_fraction_of_rated[1]));
+  require(
+      o.loop_bandwidth_hz > 0.0 && o.loop_bandwidth_hz <= 200.0,
+      "loop_bandwidth_hz: expected a number in (0, 200], got " + full_number(o.loop_bandwidth_hz));
   require(o.polynomial_degree >= 0 && o.polynomial_degree <= 8,
           "polynomial_degree: expected a whole number in [0, 8], got " +
               std::to_string(o.polynomial_degree));
   require(o.glitch_threshold_counts > 0.0 && std::isfinite(o.glitch_threshold_counts),
           "glitch_threshold_counts: expected a positive number, got " +
-              number(o.glitch_threshold_counts));
+              full_number(o.glitch_threshold_counts));
   require(o.acceleration_half_window >= 1 && o.acceleration_half_window <= 1000,
           "acceleration_half_window: expected a whole number in [1, 1000], got " +
               std::to_string(o.acceleration_half_window));
@@ -128,9 +131,10 @@ control::AxisRippleMap fit_axis(const std::array<AveragedLevel, 2>& levels,
     rows += level.angle_rad.size();
   }
   if (rows < 2 * cols) {
-    throw InputError(kWhere, "too few averaged samples (" + std::to_string(rows) + ") for " +
-                                 std::to_string(cols) +
-                                 " fitted terms; lengthen pass_duration_s or widen range_fraction");
+    throw InputError(kRippleWhere,
+                     "too few averaged samples (" + std::to_string(rows) + ") for " +
+                         std::to_string(cols) +
+                         " fitted terms; lengthen pass_duration_s or widen range_fraction");
   }
   // Polynomial in the joint angle normalized to [-1, 1] over the sweep.
   const double centre = 0.5 * (report.sweep_min_rad + report.sweep_max_rad);
@@ -167,7 +171,7 @@ control::AxisRippleMap fit_axis(const std::array<AveragedLevel, 2>& levels,
     }
   }
   const std::vector<double> x =
-      least_squares(matrix, rhs, rows, cols, kWhere, report.residual_rms_nm, nullptr);
+      least_squares(matrix, rhs, rows, cols, kRippleWhere, report.residual_rms_nm, nullptr);
   report.inertia_kg_m2 = options.fit_inertia ? x[inertia_col] : 0.0;
 
   std::vector<control::RippleHarmonic> cogging;
@@ -177,8 +181,8 @@ control::AxisRippleMap fit_axis(const std::array<AveragedLevel, 2>& levels,
     ripple.push_back({orders[k], x[ripple_col + 2 * k], x[ripple_col + 2 * k + 1]});
   }
   control::AxisRippleMap map;
-  map.cogging_nm = control::HarmonicSeries(cogging, std::string(kWhere) + ": cogging");
-  map.ripple = control::HarmonicSeries(ripple, std::string(kWhere) + ": ripple");
+  map.cogging_nm = control::HarmonicSeries(cogging, std::string(kRippleWhere) + ": cogging");
+  map.ripple = control::HarmonicSeries(ripple, std::string(kRippleWhere) + ": ripple");
   return map;
 }
 
@@ -268,10 +272,10 @@ RippleIdentification identify_ripple(Bench& bench, const RippleSweepOptions& opt
     orders[i] = options.orders.empty() ? distinct_harmonic_orders(model.axes[i]) : options.orders;
     std::sort(orders[i].begin(), orders[i].end());
     if (orders[i].size() > control::kMaxRippleHarmonics) {
-      throw InputError(kWhere, "axis " + model.axes[i].name + ": the model has " +
-                                   std::to_string(orders[i].size()) +
-                                   " distinct orders, more than the compensator holds (" +
-                                   std::to_string(control::kMaxRippleHarmonics) + ")");
+      throw InputError(kRippleWhere, "axis " + model.axes[i].name + ": the model has " +
+                                         std::to_string(orders[i].size()) +
+                                         " distinct orders, more than the compensator holds (" +
+                                         std::to_string(control::kMaxRippleHarmonics) + ")");
     }
     result.fits[i].orders = orders[i];
   }
@@ -402,9 +406,9 @@ RippleIdentification identify_ripple(Bench& bench, const RippleSweepOptions& opt
       auto& forward = passes[level][0];
       auto& reverse = passes[level][1];
       if (forward.size() < 16 || reverse.size() < 16) {
-        throw InputError(kWhere, "axis " + model.axes[i].name +
-                                     ": too few samples at constant velocity; lengthen "
-                                     "pass_duration_s or shorten settle_s");
+        throw InputError(kRippleWhere, "axis " + model.axes[i].name +
+                                           ": too few samples at constant velocity; lengthen "
+                                           "pass_duration_s or shorten settle_s");
       }
       const auto by_angle = [](const PassSample& a, const PassSample& b) {
         return a.angle_rad < b.angle_rad;

@@ -12,11 +12,8 @@
 namespace gearshift::calibration {
 namespace {
 
-constexpr const char* kWhere = "calibrate torque";
-constexpr double kBinRad = 0.002;
-constexpr double kMoveSpeedRadS = 0.2;
-constexpr double kRampS = 0.15;
-constexpr double kSettleS = 0.3;
+constexpr const char* kTorqueWhere = "calibrate torque";
+constexpr double kTorqueSettleS = 0.3;
 
 }  // namespace
 
@@ -30,7 +27,7 @@ TorqueResult calibrate_torque(Bench& bench, const TorqueOptions& options,
                      "expected a number in [0.005, 5] kg, got " + std::to_string(options.mass_kg));
   }
   if (!(options.speed_rad_s > 0.0 && options.speed_rad_s <= safety.max_speed_rad_s)) {
-    throw InputError(kWhere, "speed_rad_s: expected a number in (0, max speed]");
+    throw InputError(kTorqueWhere, "speed_rad_s: expected a number in (0, max speed]");
   }
   const sim::LeverModel& preset = bench.preset();
   const kinematics::SphericalLever lever(preset.geometry);
@@ -38,7 +35,7 @@ TorqueResult calibrate_torque(Bench& bench, const TorqueOptions& options,
   result.mass_kg = options.mass_kg;
   result.speed_rad_s = options.speed_rad_s;
 
-  PassPlanner planner(bench, kMoveSpeedRadS, kRampS);
+  PassPlanner planner(bench, kPassMoveSpeedRadS, kPassRampS);
   std::array<Fixture, device::kAxisCount> pulls{};
   for (std::size_t axis = 0; axis < device::kAxisCount; ++axis) {
     const AxisSpan span = usable_span(preset, axis, safety.range_fraction);
@@ -55,7 +52,7 @@ TorqueResult calibrate_torque(Bench& bench, const TorqueOptions& options,
       // The mass is hung (or taken off) at rest.
       planner.hold(0.3, fixture);
       for (int trip = 0; trip < options.round_trips; ++trip) {
-        planner.round_trip(axis, centre - half, centre + half, options.speed_rad_s, kSettleS,
+        planner.round_trip(axis, centre - half, centre + half, options.speed_rad_s, kTorqueSettleS,
                            fixture, 10 * static_cast<int>(axis) + state);
       }
     }
@@ -68,10 +65,10 @@ TorqueResult calibrate_torque(Bench& bench, const TorqueOptions& options,
     const int base = 10 * static_cast<int>(axis);
     const BinnedRoundTrip without =
         bin_round_trip(collect_passes(log, planner.schedule(), axis, base, +1),
-                       collect_passes(log, planner.schedule(), axis, base, -1), kBinRad);
+                       collect_passes(log, planner.schedule(), axis, base, -1), kPassBinRad);
     const BinnedRoundTrip with =
         bin_round_trip(collect_passes(log, planner.schedule(), axis, base + 1, +1),
-                       collect_passes(log, planner.schedule(), axis, base + 1, -1), kBinRad);
+                       collect_passes(log, planner.schedule(), axis, base + 1, -1), kPassBinRad);
     // Per bin of the angle: the holding command's change against the
     // mass's torque there; the coefficient is their ratio, fitted over the
     // bins both runs share.
@@ -79,7 +76,7 @@ TorqueResult calibrate_torque(Bench& bench, const TorqueOptions& options,
     double sum_tau_du = 0.0;
     double sum_tau_sq = 0.0;
     for (std::size_t b = 0, c = 0; b < without.size() && c < with.size();) {
-      if (std::abs(without.angle_rad[b] - with.angle_rad[c]) > 0.5 * kBinRad) {
+      if (std::abs(without.angle_rad[b] - with.angle_rad[c]) > 0.5 * kPassBinRad) {
         (without.angle_rad[b] < with.angle_rad[c] ? b : c) += 1;
         continue;
       }
@@ -100,10 +97,11 @@ TorqueResult calibrate_torque(Bench& bench, const TorqueOptions& options,
       ++c;
     }
     if (ratios.size() < 8 || !(sum_tau_du > 0.0)) {
-      throw InputError(kWhere, "axis " + preset.axes[axis].name +
-                                   ": the passes gave too few angles with and without the mass "
-                                   "to compare (" +
-                                   std::to_string(ratios.size()) + ")");
+      throw InputError(kTorqueWhere,
+                       "axis " + preset.axes[axis].name +
+                           ": the passes gave too few angles with and without the mass "
+                           "to compare (" +
+                           std::to_string(ratios.size()) + ")");
     }
     // The commanded torque that holds the mass is tau / c: least squares of
     // du = tau / c gives 1/c = sum(tau du) / sum(tau^2).
