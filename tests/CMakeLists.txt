@@ -50,7 +50,14 @@ endfunction()
 # the tests of commands that start no thread in modules that do: the CLI's
 # extract, validate and stability commands, and its simulations without a
 # log (every gear with every grip, the co-contracted grip, the telemetry
-# count without a log), whose one thread is the simulation's.
+# count without a log), whose one thread is the simulation's; nor, for the
+# same reason, the single-threaded experiments of modules that have threads:
+# the per-gear and lane-sweep rendering accuracy of the shipped boxes, the
+# passivity walls and wall contacts (their logger hand-off is the same code
+# path as CsvTelemetryLoggerTest's, the SIGINT tests' and RandomContacts',
+# which stay), the gearbox loaders' and value ranges' parsers, the recorder,
+# the per-gear damping identification, the CLI's input bounds, --help walk
+# and stops of extract/validate/record, and the calibration commands.
 if(NOT GEARSHIFT_SANITIZE_THREAD)
   add_subdirectory(report)
   add_subdirectory(kinematics)

@@ -1,8 +1,15 @@
 # End-to-end tests of the CLI binary (exit codes, one-line errors, JSON,
 # deterministic logs).
+# The calibration commands start no thread (calibrate, device compare,
+# identify --recording): not built in the TSan tree, as their tests would not
+# run there.
+set(GEARSHIFT_CLI_TEST_SOURCES cli_test.cpp ethercat_cli_test.cpp rig_cli_test.cpp
+    run_cli_test.cpp serve_safety_test.cpp value_bounds_cli_test.cpp)
+if(NOT GEARSHIFT_SANITIZE_THREAD)
+  list(APPEND GEARSHIFT_CLI_TEST_SOURCES calibrate_cli_test.cpp)
+endif()
 gearshift_test(gearshift_cli_tests
-  SOURCES cli_test.cpp ethercat_cli_test.cpp rig_cli_test.cpp run_cli_test.cpp serve_safety_test.cpp
-    value_bounds_cli_test.cpp calibrate_cli_test.cpp
+  SOURCES ${GEARSHIFT_CLI_TEST_SOURCES}
   LIBS gearshift_io gearshift_report nlohmann_json::nlohmann_json)
 add_dependencies(gearshift_cli_tests gearshift)
 target_compile_definitions(gearshift_cli_tests PRIVATE

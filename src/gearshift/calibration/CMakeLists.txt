@@ -8,3 +8,5 @@ target_link_libraries(gearshift_calibration PUBLIC gearshift_io gearshift_sim ge
 # Eigen is header-only and in no public header: an installed gearshift does
 # not need it.
 target_link_libraries(gearshift_calibration PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
+# One batch: its headers (sim, control, io, fmt, toml++) are parsed once.
+set_target_properties(gearshift_calibration PROPERTIES UNITY_BUILD_BATCH_SIZE 16)

@@ -122,7 +122,7 @@ Vec2 fixture_knob_force_n(const sim::LeverModel& preset, const Fixture& fixture,
 
 namespace {
 
-std::string number(double value, const char* format = "%.3g") {
+std::string short_number(double value, const char* format = "%.3g") {
   char buffer[48];
   std::snprintf(buffer, sizeof(buffer), format, value);
   return buffer;
@@ -191,10 +191,10 @@ SweepLog run_schedule(Bench& bench, const Schedule& schedule, const LoopSettings
         fastest[i] > safety.max_speed_rad_s + 1e-9) {
       throw InputError(procedure, "axis " + preset.axes[i].name +
                                       ": the schedule leaves the safe range or speed (" +
-                                      number(lo[i]) + ".." + number(hi[i]) + " rad at " +
-                                      number(fastest[i]) + " rad/s; allowed " +
-                                      number(span.lo_rad) + ".." + number(span.hi_rad) + " at " +
-                                      number(safety.max_speed_rad_s) + ")");
+                                      short_number(lo[i]) + ".." + short_number(hi[i]) +
+                                      " rad at " + short_number(fastest[i]) + " rad/s; allowed " +
+                                      short_number(span.lo_rad) + ".." + short_number(span.hi_rad) +
+                                      " at " + short_number(safety.max_speed_rad_s) + ")");
     }
     lo[i] = std::min(lo[i], start);
     hi[i] = std::max(hi[i], start);
@@ -234,8 +234,8 @@ SweepLog run_schedule(Bench& bench, const Schedule& schedule, const LoopSettings
   SwitchOff switch_off(bench);
   const auto abort = [&](AbortCause cause, const std::string& what) {
     switch_off.now();  // zero torque, drives off, fixture removed
-    throw Aborted(cause, what + " at " + number(bench.time_s(), "%.3f") + " s of the " + procedure +
-                             " procedure; zero torque written, drives disabled");
+    throw Aborted(cause, what + " at " + short_number(bench.time_s(), "%.3f") + " s of the " +
+                             procedure + " procedure; zero torque written, drives disabled");
   };
   bench.set_fixture(segments.front().fixture);
   if (device.enable() != device::IoResult::Ok) {
@@ -262,12 +262,12 @@ SweepLog run_schedule(Bench& bench, const Schedule& schedule, const LoopSettings
                        kTwoPi);
     if (!std::isfinite(loop.angle)) {
       abort(AbortCause::NonFinite,
-            "the " + preset.axes[i].name + " angle read " + number(loop.angle));
+            "the " + preset.axes[i].name + " angle read " + short_number(loop.angle));
     }
     const double start_error = std::abs(segments.front().motion[i].from_rad - loop.angle);
     if (start_error > safety.max_tracking_error_rad) {
       abort(AbortCause::TrackingLost, "the " + preset.axes[i].name + " joint is " +
-                                          number(start_error) +
+                                          short_number(start_error) +
                                           " rad from where the procedure starts");
     }
   }
@@ -338,7 +338,7 @@ SweepLog run_schedule(Bench& bench, const Schedule& schedule, const LoopSettings
         const double measured = reading.axes[i].angle_rad;
         if (!std::isfinite(measured)) {
           abort(AbortCause::NonFinite,
-                "the " + preset.axes[i].name + " angle read " + number(measured));
+                "the " + preset.axes[i].name + " angle read " + short_number(measured));
         }
         // Glitch rejection: a reading far from the prediction is replaced by
         // it (encoder spikes last one sample; three in a row are believed).
@@ -356,21 +356,22 @@ SweepLog run_schedule(Bench& bench, const Schedule& schedule, const LoopSettings
       const std::string& name = preset.axes[i].name;
       if (loop.angle < lo[i] - safety.envelope_margin_rad ||
           loop.angle > hi[i] + safety.envelope_margin_rad) {
-        abort(AbortCause::LeftEnvelope, "the " + name + " joint reached " + number(loop.angle) +
-                                            " rad, outside " + number(lo[i]) + ".." +
-                                            number(hi[i]) + " rad by more than " +
-                                            number(safety.envelope_margin_rad));
+        abort(AbortCause::LeftEnvelope,
+              "the " + name + " joint reached " + short_number(loop.angle) + " rad, outside " +
+                  short_number(lo[i]) + ".." + short_number(hi[i]) + " rad by more than " +
+                  short_number(safety.envelope_margin_rad));
       }
       const double speed_limit = safety.overspeed_factor * fastest[i] + 0.1;
       if (std::abs(loop.velocity) > speed_limit && !glitch) {
-        abort(AbortCause::LeftEnvelope, "the " + name + " joint moved at " + number(loop.velocity) +
-                                            " rad/s, limit " + number(speed_limit));
+        abort(AbortCause::LeftEnvelope, "the " + name + " joint moved at " +
+                                            short_number(loop.velocity) + " rad/s, limit " +
+                                            short_number(speed_limit));
       }
       const double error = ref.position_rad - loop.angle;
       if (std::abs(error) > safety.max_tracking_error_rad) {
-        abort(AbortCause::TrackingLost, "the " + name + " joint is " + number(std::abs(error)) +
-                                            " rad from its reference, limit " +
-                                            number(safety.max_tracking_error_rad));
+        abort(AbortCause::TrackingLost,
+              "the " + name + " joint is " + short_number(std::abs(error)) +
+                  " rad from its reference, limit " + short_number(safety.max_tracking_error_rad));
       }
       loop.integral += error * period_s;
       double torque = loop.inertia * ref.acceleration_rad_s2 + loop.kp * error +
@@ -405,9 +406,9 @@ SweepLog run_schedule(Bench& bench, const Schedule& schedule, const LoopSettings
         abort(AbortCause::NonFinite, "the knob load cell read a non-finite force");
       }
       if (extra_n > safety.grab_force_n) {
-        abort(AbortCause::KnobGrabbed, "the knob load cell read " + number(extra_n) +
+        abort(AbortCause::KnobGrabbed, "the knob load cell read " + short_number(extra_n) +
                                            " N more than the fixture pulls, limit " +
-                                           number(safety.grab_force_n) + " N");
+                                           short_number(safety.grab_force_n) + " N");
       }
     }
     log.time_s.push_back(now);
