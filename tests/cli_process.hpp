@@ -98,6 +98,22 @@ inline pid_t spawn_process(const std::string& executable, const std::vector<std:
   return pid;
 }
 
+// The optimized gearshift binary when the build names one
+// (GEARSHIFT_OPTIMIZED_CLI_PATH: the sanitizer trees of `make test`, which
+// build it first), else `fallback`. For a test's fixtures (a recording to
+// analyse) and for outcome checks of long simulations, which the optimized
+// build computes as the sanitized one does: the sanitizers see the same
+// paths in the suite's shorter runs, at a fraction of make test's budget.
+inline std::string optimized_cli_or(const std::string& fallback) {
+#ifdef GEARSHIFT_OPTIMIZED_CLI_PATH
+  std::error_code error;
+  if (std::filesystem::exists(GEARSHIFT_OPTIMIZED_CLI_PATH, error)) {
+    return GEARSHIFT_OPTIMIZED_CLI_PATH;
+  }
+#endif
+  return fallback;
+}
+
 // Runs `executable args...`, its output kept in `io_dir` (created).
 inline CliResult run_process(const std::string& executable, const std::vector<std::string>& args,
                              const std::filesystem::path& io_dir, const CliOptions& options = {}) {

@@ -14,6 +14,12 @@ gearshift_test(gearshift_cli_tests
 add_dependencies(gearshift_cli_tests gearshift)
 target_compile_definitions(gearshift_cli_tests PRIVATE
   GEARSHIFT_CLI_PATH="$<TARGET_FILE:gearshift>")
+# The optimized binary, for fixtures and long outcome checks
+# (testing_support::optimized_cli_or): `make test-asan` names it.
+if(GEARSHIFT_RIG_CLI)
+  target_compile_definitions(gearshift_cli_tests PRIVATE
+    GEARSHIFT_OPTIMIZED_CLI_PATH="${GEARSHIFT_RIG_CLI}")
+endif()
 
 # A haptic session on EtherCAT against the simulated rig over veth (root).
 # Not in the TSan tree: its threads are the CLI's, which the in-process

@@ -146,9 +146,12 @@ std::string recording_with_damping(double damping, const std::string& name) {
       testing_support::read_text(testing_support::source_dir() + "/data/models/c635.toml");
   model = replaced(model, "damping_n_s_per_m = 8.0 ", fmt_damping(damping));
   const std::string model_file = written(name + ".toml", model);
-  const CliResult r =
-      gearshift({"record", "--model", model_file, "--maneuver", "static:all;dynamic:all",
-                 "--repetitions", "3", "--seed", "11", "-o", at(name + ".csv")});
+  // The recording is the fixture: the optimized recorder makes it.
+  const CliResult r = testing_support::run_process(
+      testing_support::optimized_cli_or(GEARSHIFT_CLI_PATH),
+      {"record", "--model", model_file, "--maneuver", "static:all;dynamic:all", "--repetitions",
+       "3", "--seed", "11", "-o", at(name + ".csv")},
+      scratch());
   EXPECT_EQ(r.status, 0) << r.err;
   return at(name + ".csv");
 }

@@ -362,8 +362,12 @@ TEST(Cli, DefaultOptionsReachEveryGearInOrderWithEveryGripOnEveryShippedGearbox)
     }
     for (const gearshift::sim::GripPreset& grip : gearshift::sim::grip_presets()) {
       SCOPED_TRACE(box + " with the " + grip.name + " grip");
-      const CliResult r = run_cli(
-          {"simulate", "--gearbox", box, "--grip", grip.name, "--json", "--fault-dump", "none"});
+      // Sixteen full sequences: an outcome check, on the optimized binary
+      // where the build names one (testing_support::optimized_cli_or).
+      const CliResult r = gearshift::testing_support::run_process(
+          gearshift::testing_support::optimized_cli_or(GEARSHIFT_CLI_PATH),
+          {"simulate", "--gearbox", box, "--grip", grip.name, "--json", "--fault-dump", "none"},
+          scratch_dir());
       ASSERT_EQ(r.status, 0) << r.err;
       const nlohmann::json summary = nlohmann::json::parse(r.out);
       EXPECT_EQ(summary.at("gears_reached").get<std::vector<std::string>>(), every_gear);

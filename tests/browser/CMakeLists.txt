@@ -16,8 +16,16 @@ if(GEARSHIFT_BROWSER_TESTS)
     endif()
     add_test(NAME browser_${name}
              COMMAND ${GEARSHIFT_NODE} --test --test-reporter=spec ${test_file})
+    # The report's page is what the browser judges; the report is made by
+    # the optimized binary where the build names one (`make test-asan`:
+    # the demo session's stability experiments took most of the test under
+    # ASan, and tests/report runs `report` there).
+    set(cli $<TARGET_FILE:gearshift>)
+    if(name STREQUAL "report" AND GEARSHIFT_RIG_CLI)
+      set(cli ${GEARSHIFT_RIG_CLI})
+    endif()
     set_tests_properties(browser_${name} PROPERTIES
-      ENVIRONMENT "GEARSHIFT_CLI=$<TARGET_FILE:gearshift>;GEARSHIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR};GEARSHIFT_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts/browser"
+      ENVIRONMENT "GEARSHIFT_CLI=${cli};GEARSHIFT_SOURCE_DIR=${PROJECT_SOURCE_DIR};GEARSHIFT_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts/browser"
       TIMEOUT 300 COST 5000)
   endforeach()
 endif()

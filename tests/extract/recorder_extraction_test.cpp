@@ -142,6 +142,20 @@ ExtractionResult extract_first_gear_only(const io::Recording& recording) {
 // (least squares where the noise ratio is undefined): before, the zero
 // position noise left the sync hold without its line and the push branch
 // 9 N off there.
+// The recording of c635_dynamic_shifts_to_first(repetitions), made once
+// per process: two tests analyse the same three shifts (the physics at
+// 20 kHz is most of this suite's time under the sanitizers).
+const session::RecordResult& c635_dynamic_recording(int repetitions) {
+  static std::map<int, session::RecordResult> recorded;
+  auto found = recorded.find(repetitions);
+  if (found == recorded.end()) {
+    found =
+        recorded.emplace(repetitions, session::record(c635_dynamic_shifts_to_first(repetitions)))
+            .first;
+  }
+  return found->second;
+}
+
 TEST(ExtractionOnRecorder, NoiseFreeRecordingStillGivesTheBlockerLine) {
   session::RecorderOptions options = c635_dynamic_shifts_to_first(2);
   options.force_noise_n = 0.0;
@@ -162,7 +176,7 @@ TEST(ExtractionOnRecorder, NoiseFreeRecordingStillGivesTheBlockerLine) {
 // free fly, and a knob at rest in gear 1 was pushed toward the end stop
 // with 13 N.
 TEST(ExtractionOnRecorder, BothBranchesGiveTheForceTheKnobRestsWithInGear) {
-  const session::RecordResult recorded = session::record(c635_dynamic_shifts_to_first(3));
+  const session::RecordResult& recorded = c635_dynamic_recording(3);
   const ExtractionResult result = extract_first_gear_only(recorded.recording);
   const auto gear = std::find_if(result.profile.gears.begin(), result.profile.gears.end(),
                                  [](const gearbox::GearProfile& g) { return g.name == "1"; });
@@ -221,7 +235,7 @@ TEST(ExtractionOnRecorder, DynamicShiftsGiveEveryGearAnImpulseTimedRingAndStatic
 // go by impulse halves the error of the same profile released by position,
 // and renders the recorded sync impulse.
 TEST(ExtractionOnRecorder, ImpulseTimedRingHalvesTheDynamicSelfValidationError) {
-  const session::RecordResult recorded = session::record(c635_dynamic_shifts_to_first(3));
+  const session::RecordResult& recorded = c635_dynamic_recording(3);
   const ExtractionResult result = extract_first_gear_only(recorded.recording);
   gearbox::GearboxProfile by_position = result.profile;
   for (gearbox::GearProfile& gear : by_position.gears) {
