@@ -2,7 +2,6 @@
 // procedures of calibration/ on a device, their figures with uncertainties,
 // and the calibration file simulate, run and serve load (docs/calibration.md).
 #include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <memory>
@@ -19,7 +18,9 @@
 #include "gearshift/calibration/procedures.hpp"
 #include "gearshift/io/command_files.hpp"
 #include "gearshift/io/device_preset.hpp"
+#include "gearshift/report/calibration_report.hpp"
 #include "gearshift/session/device_session.hpp"
+#include "gearshift/session/simulation_session.hpp"
 
 namespace gearshift::app {
 namespace {
@@ -56,64 +57,14 @@ std::string utc_now() {
   return text;
 }
 
-nlohmann::json estimate(const calibration::Estimate& e) {
-  return {{"value", e.value}, {"uncertainty", e.uncertainty}};
-}
-
+// The header and report::calibration_json's sections (the report's data).
 nlohmann::json to_json(const calibration::Calibration& c) {
-  const char* names[device::kAxisCount] = {"selection", "engagement"};
-  nlohmann::json out = {{"date", c.date},
-                        {"device", c.device},
-                        {"rate_hz", c.rate_hz},
-                        {"plant", c.plant},
-                        {"gearshift_version", c.gearshift_version}};
-  if (c.torque) {
-    nlohmann::json t = {{"mass_kg", c.torque->mass_kg}};
-    for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-      t[names[i]] = {{"coefficient", estimate(c.torque->coefficient[i])}};
-    }
-    out["torque"] = t;
-  }
-  if (c.gravity) {
-    nlohmann::json g = {{"mass_times_com_kg_m", estimate(c.gravity->mass_times_com_kg_m)}};
-    for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-      g[names[i]] = {{"mass_times_com_kg_m", estimate(c.gravity->per_axis[i])}};
-    }
-    out["gravity"] = g;
-  }
-  if (c.friction) {
-    nlohmann::json f = {{"speeds_rad_s", c.friction->speeds_rad_s}};
-    for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-      const calibration::AxisFriction& a = c.friction->axes[i];
-      f[names[i]] = {{"coulomb_nm", estimate(a.coulomb_nm)},
-                     {"viscous_nm_s_per_rad", estimate(a.viscous_nm_s_per_rad)},
-                     {"friction_nm", a.friction_nm}};
-    }
-    out["friction"] = f;
-  }
-  if (c.bode) {
-    nlohmann::json b = {{"carrier_speed_rad_s", c.bode->carrier_speed_rad_s},
-                        {"delay_s", c.bode->delay_s}};
-    for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-      const calibration::AxisBode& a = c.bode->axes[i];
-      b[names[i]] = {{"inertia_kg_m2", estimate(a.inertia_kg_m2)},
-                     {"damping_nm_s_per_rad", estimate(a.damping_nm_s_per_rad)},
-                     {"stiffness_nm_per_rad", estimate(a.stiffness_nm_per_rad)},
-                     {"frequency_hz", a.frequency_hz},
-                     {"magnitude_db", a.magnitude_db},
-                     {"phase_deg", a.phase_deg}};
-    }
-    out["bode"] = b;
-  }
-  if (c.ripple) {
-    nlohmann::json r = nlohmann::json::object();
-    for (std::size_t i = 0; i < device::kAxisCount; ++i) {
-      r[names[i]] = {{"residual_fraction", c.ripple->residual_fraction[i]},
-                     {"cogging_rms_nm", c.ripple->map.axes[i].cogging_nm.rms()},
-                     {"ripple_rms", c.ripple->map.axes[i].ripple.rms()}};
-    }
-    out["ripple"] = r;
-  }
+  nlohmann::json out = report::calibration_json(c);
+  out["date"] = c.date;
+  out["device"] = c.device;
+  out["rate_hz"] = c.rate_hz;
+  out["plant"] = c.plant;
+  out["gearshift_version"] = c.gearshift_version;
   return out;
 }
 
@@ -276,20 +227,11 @@ void add_calibrate_command(CLI::App& parent, Action& action) {
         calibration::require_device(*prior, preset.name, args->prior);
       }
       calibration::ProcedureSettings settings;
-      settings.rate_hz = rate_given ? args->rate_hz : 0.0;
+      // A rate the device runs at (the sessions' own check), else its default.
+      settings.rate_hz = session::resolve_control_rate(
+          preset, rate_given ? std::optional<double>(args->rate_hz) : std::nullopt);
       settings.torque.mass_kg = args->mass_kg;
       settings.safety.torque_fraction = args->torque_fraction;
-      if (rate_given) {
-        const double period_s = 1.0 / args->rate_hz;
-        bool supported = false;
-        for (const double t : preset.supported_cycle_times_s) {
-          supported = supported || std::abs(t - period_s) <= 1e-9;
-        }
-        if (!supported) {
-          throw InputError("--rate", fmt::format("the device '{}' does not run at {:g} Hz",
-                                                 preset.name, args->rate_hz));
-        }
-      }
       calibration::SimulatedBench bench(preset, plant, args->seed);
       calibration::Calibration result;
       try {

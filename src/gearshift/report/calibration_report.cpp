@@ -15,24 +15,7 @@ const char* const kAxes[device::kAxisCount] = {"selection", "engagement"};
 
 }  // namespace
 
-nlohmann::json build_calibration_report_data(const calibration::Calibration& c,
-                                             const std::string& path) {
-  nlohmann::json data = {
-      {"kind", "calibration"},
-      {"report", {{"gearshift_version", GEARSHIFT_VERSION}}},
-      {"inputs",
-       {{"calibration",
-         {{"path", std::filesystem::absolute(path).string()},
-          {"date", c.date},
-          {"device", c.device},
-          {"device_description", c.device_description},
-          {"plant", c.plant},
-          {"rate_hz", c.rate_hz},
-          {"measured_by", c.gearshift_version},
-          {"command", c.command_line}}}}},
-      {"notes", nlohmann::json::array()},
-  };
-  nlohmann::json figures = nlohmann::json::array();
+nlohmann::json calibration_json(const calibration::Calibration& c) {
   nlohmann::json sections = nlohmann::json::object();
   if (c.torque) {
     nlohmann::json t = {{"mass_kg", c.torque->mass_kg}, {"speed_rad_s", c.torque->speed_rad_s}};
@@ -41,7 +24,6 @@ nlohmann::json build_calibration_report_data(const calibration::Calibration& c,
                      {"span_rad", c.torque->span_rad[i]}};
     }
     sections["torque"] = t;
-    figures.push_back({{"kind", "calibration-torque"}, {"file", "calibration-torque.png"}});
   }
   if (c.gravity) {
     nlohmann::json g = {{"mass_times_com_kg_m", estimate(c.gravity->mass_times_com_kg_m)},
@@ -53,7 +35,6 @@ nlohmann::json build_calibration_report_data(const calibration::Calibration& c,
                      {"fitted_torque_nm", c.gravity->fitted_torque_nm[i]}};
     }
     sections["gravity"] = g;
-    figures.push_back({{"kind", "calibration-gravity"}, {"file", "calibration-gravity.png"}});
   }
   if (c.friction) {
     nlohmann::json f = {{"speeds_rad_s", c.friction->speeds_rad_s}};
@@ -64,7 +45,6 @@ nlohmann::json build_calibration_report_data(const calibration::Calibration& c,
                      {"friction_nm", a.friction_nm}};
     }
     sections["friction"] = f;
-    figures.push_back({{"kind", "calibration-friction"}, {"file", "calibration-friction.png"}});
   }
   if (c.bode) {
     nlohmann::json b = {{"carrier_speed_rad_s", c.bode->carrier_speed_rad_s},
@@ -81,12 +61,6 @@ nlohmann::json build_calibration_report_data(const calibration::Calibration& c,
                      {"fitted_phase_deg", a.fitted_phase_deg}};
     }
     sections["bode"] = b;
-    figures.push_back({{"kind", "calibration-bode"}, {"file", "calibration-bode.png"}});
-    if (!c.ripple) {
-      data["notes"].push_back(
-          "The Bode plot was measured without a ripple map: the motors' cogging disturbs it "
-          "(docs/calibration.md).");
-    }
   }
   if (c.ripple) {
     nlohmann::json r = nlohmann::json::object();
@@ -110,7 +84,40 @@ nlohmann::json build_calibration_report_data(const calibration::Calibration& c,
                      {"ripple", ripple}};
     }
     sections["ripple"] = r;
-    figures.push_back({{"kind", "calibration-ripple"}, {"file", "calibration-ripple.png"}});
+  }
+  return sections;
+}
+
+nlohmann::json build_calibration_report_data(const calibration::Calibration& c,
+                                             const std::string& path) {
+  nlohmann::json data = {
+      {"kind", "calibration"},
+      {"report", {{"gearshift_version", GEARSHIFT_VERSION}}},
+      {"inputs",
+       {{"calibration",
+         {{"path", std::filesystem::absolute(path).string()},
+          {"date", c.date},
+          {"device", c.device},
+          {"device_description", c.device_description},
+          {"plant", c.plant},
+          {"rate_hz", c.rate_hz},
+          {"measured_by", c.gearshift_version},
+          {"command", c.command_line}}}}},
+      {"notes", nlohmann::json::array()},
+  };
+  const nlohmann::json sections = calibration_json(c);
+  nlohmann::json figures = nlohmann::json::array();
+  // One plot per procedure in the file, in the procedures' order.
+  for (const char* procedure : {"torque", "gravity", "friction", "bode", "ripple"}) {
+    if (sections.contains(procedure)) {
+      const std::string kind = std::string("calibration-") + procedure;
+      figures.push_back({{"kind", kind}, {"file", kind + ".png"}});
+    }
+  }
+  if (c.bode && !c.ripple) {
+    data["notes"].push_back(
+        "The Bode plot was measured without a ripple map: the motors' cogging disturbs it "
+        "(docs/calibration.md).");
   }
   data["calibration"] = sections;
   data["figures"] = figures;

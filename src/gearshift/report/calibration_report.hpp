@@ -13,6 +13,11 @@
 
 namespace gearshift::report {
 
+// Each procedure's figures with their uncertainties and its curves, by
+// procedure ("torque", "gravity", ...; only those the calibration has): what
+// `calibrate --json` prints and the report plots.
+nlohmann::json calibration_json(const calibration::Calibration& calibration);
+
 nlohmann::json build_calibration_report_data(const calibration::Calibration& calibration,
                                              const std::string& path);
 
